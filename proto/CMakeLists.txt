@@ -1,0 +1,12 @@
+# Generated headers include as "snowpile/v1/....pb.h" because IMPORT_DIRS is this
+# folder and outputs land relative to it (DESIGN.md, build notes).
+set(SNOWPILE_PROTOS
+  snowpile/v1/spec.proto
+  snowpile/v1/result.proto
+)
+add_library(snowpile_proto STATIC ${SNOWPILE_PROTOS})
+target_link_libraries(snowpile_proto PUBLIC protobuf::libprotobuf)
+target_include_directories(snowpile_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+protobuf_generate(TARGET snowpile_proto LANGUAGE cpp
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(snowpile_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,15 @@
+# The DEM core: Eigen + OpenMP only (DESIGN.md). No gRPC, protobuf or SQLite here.
+add_library(snowpile_dem STATIC
+  clump.cpp
+  contact/pair_model.cpp
+  integrate/rotation.cpp
+  materials.cpp
+  neighbor/verlet_list.cpp
+  scenes/impact.cpp
+  scenes/pulloff.cpp
+  simulation.cpp
+  walls/wall.cpp
+)
+target_include_directories(snowpile_dem PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(snowpile_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_compile_definitions(snowpile_dem PUBLIC SNOWPILE_CORE_VERSION="${SNOWPILE_CORE_VERSION}")

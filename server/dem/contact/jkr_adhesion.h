@@ -1,0 +1,106 @@
+#pragma once
+/// JKR adhesive normal contact, thesis eqs. 2.14-2.16 (Johnson, Kendall and
+/// Roberts 1971, doi:10.1098/rspa.1971.0141). Γ is the work of adhesion.
+///
+/// Everything is solved in the natural JKR units: contact radius in units of
+/// a0 = (2 pi Γ R*^2 / E*)^(1/3) (the radius at zero overlap), overlap in units
+/// of a0^2/R* and force in units of pi Γ R*. Then eq. 2.16 reads
+/// Δ = A^2 - sqrt(A) and eq. 2.15 reads F = 8/3 A^3 - 4 A^(3/2).
+#include <cmath>
+#include <optional>
+
+namespace snowpile::dem::contact {
+
+enum class JkrDetachRule { kEndPoint, kMaxTension };
+
+struct JkrAdhesion {
+  struct Params {
+    double e_eff_pa;
+    double r_eff_m;
+    double work_of_adhesion_j_m2;
+  };
+
+  /// a0: contact radius at zero overlap.
+  static double zero_overlap_radius_m(const Params& p) {
+    return std::cbrt(2.0 * 3.14159265358979323846 * p.work_of_adhesion_j_m2 * p.r_eff_m * p.r_eff_m /
+                     p.e_eff_pa);
+  }
+  static double overlap_unit_m(const Params& p) {
+    const double a0 = zero_overlap_radius_m(p);
+    return a0 * a0 / p.r_eff_m;
+  }
+  static double force_unit_n(const Params& p) {
+    return 3.14159265358979323846 * p.work_of_adhesion_j_m2 * p.r_eff_m;
+  }
+  /// |F_c| = 1.5 pi Γ R* (eq. 2.14): the largest tension the contact holds.
+  static double pulloff_force_n(const Params& p) { return 1.5 * force_unit_n(p); }
+
+  /// Dimensionless overlaps of the special points of fig. 2.4.
+  static constexpr double kMaxTensionOverlap = -0.2271400741040175;  // (9/16)^(2/3) - (9/16)^(1/6)
+  static constexpr double kEndPointOverlap = -0.4724703937105774;    // -(3/4) 2^(-2/3)
+
+  static double detachment_overlap_m(const Params& p, JkrDetachRule rule) {
+    return (rule == JkrDetachRule::kEndPoint ? kEndPointOverlap : kMaxTensionOverlap) * overlap_unit_m(p);
+  }
+
+  /// Dimensionless contact radius A for dimensionless overlap Δ on the stable
+  /// branch of eq. 2.16, in closed form (Ferrari's quartic X^4 - X - Δ = 0 with
+  /// A = X^2, resolvent cubic y^3 + Δ y - 1/8 = 0 by Cardano). Empty below the
+  /// end point, where no stable contact exists.
+  static std::optional<double> dimensionless_radius(double overlap) {
+    const double disc = 1.0 / 256.0 + overlap * overlap * overlap / 27.0;
+    if (disc < 0.0) return std::nullopt;
+    const double root = std::sqrt(disc);
+    double y = std::cbrt(1.0 / 16.0 + root) + std::cbrt(1.0 / 16.0 - root);
+    // Cardano loses digits to cancellation at large overlaps; two Newton steps on
+    // the cubic restore them.
+    for (int i = 0; i < 2; ++i) {
+      const double f = y * y * y + overlap * y - 0.125;
+      const double df = 3.0 * y * y + overlap;
+      if (df > 0.0) y -= f / df;
+    }
+    const double s = std::sqrt(2.0 * y);
+    const double under = 2.0 / s - s * s;
+    const double x = 0.5 * (s + std::sqrt(under > 0.0 ? under : 0.0));
+    return x * x;
+  }
+
+  /// Contact radius a for overlap delta (eq. 2.16), empty past the end point.
+  static std::optional<double> contact_radius_m(const Params& p, double overlap_m) {
+    const auto a = dimensionless_radius(overlap_m / overlap_unit_m(p));
+    if (!a) return std::nullopt;
+    return *a * zero_overlap_radius_m(p);
+  }
+
+  /// Elastic repulsion 4 E* a^3 / (3 R*): the first term of eq. 2.15.
+  static double repulsive_force_n(const Params& p, double a_m) {
+    return 4.0 * p.e_eff_pa * a_m * a_m * a_m / (3.0 * p.r_eff_m);
+  }
+  /// F_n = 4 E* a^3 / (3 R*) - sqrt(8 pi Γ E* a^3) (eq. 2.15); positive repulsive.
+  static double force_n(const Params& p, double a_m) {
+    return repulsive_force_n(p, a_m) -
+           std::sqrt(8.0 * 3.14159265358979323846 * p.work_of_adhesion_j_m2 * p.e_eff_pa * a_m * a_m * a_m);
+  }
+  /// Overlap for a given contact radius (eq. 2.16), the inverse of contact_radius_m.
+  static double overlap_m(const Params& p, double a_m) {
+    return a_m * a_m / p.r_eff_m -
+           std::sqrt(2.0 * 3.14159265358979323846 * p.work_of_adhesion_j_m2 * a_m / p.e_eff_pa);
+  }
+};
+
+/// DMT adhesion (Derjaguin, Muller and Toporov 1975, doi:10.1016/0021-9797(75)90018-1):
+/// Hertz repulsion plus a constant attraction 2 pi Γ R* while in contact.
+struct DmtAdhesion {
+  static double pulloff_force_n(double r_eff_m, double work_of_adhesion_j_m2) {
+    return 2.0 * 3.14159265358979323846 * work_of_adhesion_j_m2 * r_eff_m;
+  }
+};
+
+/// Tabor number lambda = (R* Γ^2 / (E*^2 z0^3))^(1/3) (eq. 2.11, with z0 the
+/// equilibrium separation of the surfaces). JKR holds above 5, DMT below 0.1.
+inline double tabor_number(double r_eff_m, double work_of_adhesion_j_m2, double e_eff_pa, double z0_m) {
+  return std::cbrt(r_eff_m * work_of_adhesion_j_m2 * work_of_adhesion_j_m2 /
+                   (e_eff_pa * e_eff_pa * z0_m * z0_m * z0_m));
+}
+
+}  // namespace snowpile::dem::contact

@@ -1,0 +1,132 @@
+#include "server/dem/contact/pair_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "server/dem/contact/damping.h"
+#include "server/dem/contact/hertz_normal.h"
+#include "server/dem/contact/mindlin_tangential.h"
+#include "server/dem/contact/restitution.h"
+#include "server/dem/contact/rolling.h"
+
+namespace snowpile::dem::contact {
+
+double contact_restitution(const ContactOptions& options, const PairParams& pair, double r_eff_m,
+                           double impact_speed_m_s) {
+  if (options.restitution == RestitutionKind::kConstant) return pair.restitution;
+  return HigaRestitution::at_speed(r_eff_m, impact_speed_m_s);
+}
+
+double pulloff_force_n(const ContactOptions& options, const PairParams& pair, double r_eff_m) {
+  switch (options.adhesion) {
+    case AdhesionKind::kJkr:
+      return JkrAdhesion::pulloff_force_n({pair.e_eff_pa, r_eff_m, pair.work_of_adhesion_j_m2});
+    case AdhesionKind::kDmt:
+      return DmtAdhesion::pulloff_force_n(r_eff_m, pair.work_of_adhesion_j_m2);
+    case AdhesionKind::kNone:
+      break;
+  }
+  return 0.0;
+}
+
+namespace {
+
+struct NormalPart {
+  double elastic_n;     // eq. 2.3 / 2.15 / DMT, positive repulsive
+  double repulsive_n;   // the positive repulsive part (EDEM's friction cap)
+  double stiffness_n_m; // 2 E* a
+  double radius_m;      // contact radius a
+};
+
+// Returns false when the surfaces are not in contact (and clears the state's
+// attached flag so that a JKR contact re-forms only on touch).
+bool normal_part(const ContactOptions& options, const PairParams& pair, const ContactInput& in, ContactState& state,
+                 NormalPart& out) {
+  const double delta = in.overlap_m;
+  if (options.adhesion == AdhesionKind::kJkr && pair.work_of_adhesion_j_m2 > 0.0) {
+    if (!state.active && delta < 0.0) return false;  // forms on touch only (fig. 2.4, point B)
+    const JkrAdhesion::Params p{pair.e_eff_pa, in.r_eff_m, pair.work_of_adhesion_j_m2};
+    if (delta < JkrAdhesion::detachment_overlap_m(p, options.jkr_detach)) return false;
+    const auto a = JkrAdhesion::contact_radius_m(p, delta);
+    if (!a) return false;
+    out.radius_m = *a;
+    out.repulsive_n = JkrAdhesion::repulsive_force_n(p, *a);
+    out.elastic_n = JkrAdhesion::force_n(p, *a);
+    out.stiffness_n_m = 2.0 * pair.e_eff_pa * *a;  // k_n = 2 E* a (DESIGN.md, physics notes)
+    return true;
+  }
+  if (delta <= 0.0) return false;
+  out.radius_m = std::sqrt(in.r_eff_m * delta);
+  out.repulsive_n = HertzNormal::force_n(pair.e_eff_pa, in.r_eff_m, delta);
+  out.stiffness_n_m = HertzNormal::stiffness_n_m(pair.e_eff_pa, in.r_eff_m, delta);
+  out.elastic_n = out.repulsive_n;
+  if (options.adhesion == AdhesionKind::kDmt) {
+    out.elastic_n -= DmtAdhesion::pulloff_force_n(in.r_eff_m, pair.work_of_adhesion_j_m2);
+  }
+  return true;
+}
+
+}  // namespace
+
+ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& pair, const ContactInput& in,
+                               ContactState& state) {
+  ContactOutput out;
+  NormalPart n{};
+  if (!normal_part(options, pair, in, state, n)) {
+    state = ContactState{};
+    return out;
+  }
+  const double v_n = in.v_rel.dot(in.normal);  // > 0: separating
+  if (!state.active) {
+    state.active = 1;
+    state.damping_beta = Damping::beta(contact_restitution(options, pair, in.r_eff_m, std::max(-v_n, 0.0)));
+  }
+  out.in_contact = true;
+  out.contact_radius_m = n.radius_m;
+
+  // Normal force with the damping of eq. 2.4.
+  const double c_n = Damping::coefficient_n_s_m(state.damping_beta, n.stiffness_n_m, in.m_eff_kg);
+  const double f_n = n.elastic_n - c_n * v_n;
+  out.normal_force_n = f_n;
+
+  // The normal force that caps sliding and rolling (DESIGN.md, physics notes).
+  const double f_pull = pulloff_force_n(options, pair, in.r_eff_m);
+  double cap_force = 0.0;
+  switch (options.friction_cap) {
+    case FrictionCapKind::kRepulsivePart: cap_force = n.repulsive_n; break;
+    case FrictionCapKind::kNetForce: cap_force = std::max(f_n, 0.0); break;
+    case FrictionCapKind::kShiftedPulloff: cap_force = std::abs(n.elastic_n + 2.0 * f_pull); break;
+  }
+
+  // Tangential spring (eqs. 2.8-2.10) capped by Coulomb (eq. 2.18 / 2.21).
+  const Vec3 v_t = in.v_rel - v_n * in.normal;
+  const double k_t = MindlinTangential::stiffness_n_m(pair.g_eff_pa, n.radius_m);
+  const double c_t = Damping::coefficient_n_s_m(state.damping_beta, k_t, in.m_eff_kg);
+  const Vec3 f_t = MindlinTangential::force(state.tangential_spring_m, in.normal, v_t, in.dt_s, k_t, c_t,
+                                            pair.sliding_friction * cap_force);
+  out.force_on_i = f_n * in.normal + f_t;
+
+  if (options.rolling == RollingKind::kNone || pair.rolling_friction <= 0.0) return out;
+  const Vec3 omega_roll = in.omega_rel - in.omega_rel.dot(in.normal) * in.normal;
+  const double roll_speed = omega_roll.norm();
+  if (options.rolling == RollingKind::kEpsd) {
+    const double k_r = RollingEpsd::stiffness_n_m_rad(n.stiffness_n_m, pair.rolling_friction, in.r_eff_m);
+    const Vec3 m = RollingEpsd::moment(state.rolling_moment_n_m, in.normal, omega_roll, in.dt_s, k_r,
+                                       in.rolling_inertia_kg_m2, options.epsd_damping_ratio,
+                                       pair.rolling_friction * in.r_eff_m * cap_force);
+    out.rolling_torque_i = m;
+    out.rolling_torque_j = -m;
+    return out;
+  }
+  if (roll_speed <= 0.0) return out;
+  const double roll_cap =
+      options.rolling == RollingKind::kCdtAdhesive ? std::abs(n.elastic_n + 2.0 * f_pull) : cap_force;
+  const double stop = roll_speed / (in.dt_s * in.rolling_compliance);
+  const double m = RollingCdt::moment_per_lever_n(pair.rolling_friction, roll_cap, stop);
+  const Vec3 dir = omega_roll / roll_speed;
+  out.rolling_torque_i = -m * in.lever_i_m * dir;
+  out.rolling_torque_j = m * in.lever_j_m * dir;
+  return out;
+}
+
+}  // namespace snowpile::dem::contact

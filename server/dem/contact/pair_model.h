@@ -1,0 +1,81 @@
+#pragma once
+/// The pair model: composes the contact laws chosen for a scene into the force and
+/// torques of one contact. Pure function of the contact geometry and its history;
+/// no I/O, no allocation, callable from a test with plain numbers.
+#include <cstdint>
+
+#include "server/dem/contact/jkr_adhesion.h"
+#include "server/dem/types.h"
+
+namespace snowpile::dem::contact {
+
+enum class AdhesionKind : uint8_t { kNone, kJkr, kDmt };
+enum class FrictionCapKind : uint8_t { kRepulsivePart, kNetForce, kShiftedPulloff };
+enum class RollingKind : uint8_t { kNone, kCdt, kCdtAdhesive, kEpsd };
+enum class RestitutionKind : uint8_t { kConstant, kHiga };
+
+/// Which laws are on: one per scene.
+struct ContactOptions {
+  AdhesionKind adhesion = AdhesionKind::kJkr;
+  JkrDetachRule jkr_detach = JkrDetachRule::kEndPoint;
+  FrictionCapKind friction_cap = FrictionCapKind::kRepulsivePart;
+  RollingKind rolling = RollingKind::kCdt;
+  RestitutionKind restitution = RestitutionKind::kHiga;
+  double epsd_damping_ratio = 0.3;
+};
+
+/// Parameters of one pair of materials, resolved before the run (thesis table 4.1).
+struct PairParams {
+  double e_eff_pa = 0.0;   // eq. 2.13
+  double g_eff_pa = 0.0;   // Mindlin G*
+  double work_of_adhesion_j_m2 = 0.0;
+  double sliding_friction = 0.0;
+  double rolling_friction = 0.0;
+  double restitution = 1.0;  // used with RestitutionKind::kConstant
+};
+
+/// Per-contact history that survives neighbor-list rebuilds.
+struct ContactState {
+  Vec3 tangential_spring_m = Vec3::Zero();
+  Vec3 rolling_moment_n_m = Vec3::Zero();
+  double damping_beta = 0.0;  // fixed at first touch from the restitution law
+  uint8_t active = 0;         // touching, or attached (JKR) in negative overlap
+};
+
+/// Geometry and kinematics of one contact, world frame.
+struct ContactInput {
+  Vec3 normal;           // unit, from j towards i
+  double overlap_m;      // r_i + r_j - distance; negative when apart
+  double r_eff_m;
+  double m_eff_kg;
+  double lever_i_m;      // distance from i's centre to the contact point
+  double lever_j_m;      // 0 for a wall
+  Vec3 v_rel;            // velocity of i's contact point minus j's
+  Vec3 omega_rel;        // w_i - w_j
+  double rolling_inertia_kg_m2;     // Ai et al. I_r (EPSD)
+  double rolling_compliance;        // lever_i/I_i + lever_j/I_j, 1/(kg m) (CDT limiter)
+  double dt_s;
+};
+
+struct ContactOutput {
+  Vec3 force_on_i = Vec3::Zero();   // j feels the opposite
+  Vec3 rolling_torque_i = Vec3::Zero();
+  Vec3 rolling_torque_j = Vec3::Zero();
+  double normal_force_n = 0.0;      // signed, positive repulsive, damping included
+  double contact_radius_m = 0.0;
+  bool in_contact = false;
+};
+
+/// Evaluates one contact and advances its history.
+ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& pair, const ContactInput& in,
+                               ContactState& state);
+
+/// The restitution a new contact gets (constant, or Higa eqs. 3.1-3.3 from R* and
+/// the normal impact speed).
+double contact_restitution(const ContactOptions& options, const PairParams& pair, double r_eff_m,
+                           double impact_speed_m_s);
+
+/// Pull-off force magnitude of the adhesion law in use (0 without adhesion).
+double pulloff_force_n(const ContactOptions& options, const PairParams& pair, double r_eff_m);
+
+}  // namespace snowpile::dem::contact

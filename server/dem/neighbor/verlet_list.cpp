@@ -1,0 +1,138 @@
+#include "server/dem/neighbor/verlet_list.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace snowpile::dem {
+
+bool VerletList::needs_rebuild(const Spheres& spheres) const {
+  if (built_pos_.size() != spheres.size()) return true;
+  const double limit2 = 0.25 * skin_m_ * skin_m_;
+  for (size_t i = 0; i < spheres.size(); ++i) {
+    if ((spheres.pos[i] - built_pos_[i]).squaredNorm() > limit2) return true;
+  }
+  return false;
+}
+
+void VerletList::rebuild(const Spheres& spheres) {
+  const size_t n = spheres.size();
+  ++builds_;
+  new_offsets_.assign(n + 1, 0);
+  new_partners_.clear();
+  new_states_.clear();
+  built_pos_ = spheres.pos;
+  if (n == 0) {
+    offsets_.swap(new_offsets_);
+    partners_.clear();
+    states_.clear();
+    return;
+  }
+  double r_max = 0.0;
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (size_t i = 0; i < n; ++i) {
+    r_max = std::max(r_max, spheres.radius[i]);
+    lo = lo.cwiseMin(spheres.pos[i]);
+    hi = hi.cwiseMax(spheres.pos[i]);
+  }
+  // Cells at least one cutoff wide; a sparse cloud gets coarser cells so the grid
+  // stays O(N) in memory.
+  double cell = 2.0 * r_max + skin_m_;
+  const Vec3 extent = (hi - lo).cwiseMax(Vec3::Constant(cell));
+  while ((extent / cell).prod() > 8.0 * static_cast<double>(n) + 64.0) cell *= 1.26;
+  const int nx = static_cast<int>(extent.x() / cell) + 1;
+  const int ny = static_cast<int>(extent.y() / cell) + 1;
+  const int nz = static_cast<int>(extent.z() / cell) + 1;
+  const size_t cells = static_cast<size_t>(nx) * ny * nz;
+  auto cell_coord = [&](const Vec3& p, int& cx, int& cy, int& cz) {
+    cx = std::min(nx - 1, static_cast<int>((p.x() - lo.x()) / cell));
+    cy = std::min(ny - 1, static_cast<int>((p.y() - lo.y()) / cell));
+    cz = std::min(nz - 1, static_cast<int>((p.z() - lo.z()) / cell));
+  };
+  // Counting sort of spheres by cell.
+  cell_start_.assign(cells + 1, 0);
+  cell_of_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    int cx, cy, cz;
+    cell_coord(spheres.pos[i], cx, cy, cz);
+    cell_of_[i] = static_cast<uint32_t>((static_cast<size_t>(cz) * ny + cy) * nx + cx);
+    ++cell_start_[cell_of_[i] + 1];
+  }
+  for (size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
+  sorted_.resize(n);
+  {
+    std::vector<uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (size_t i = 0; i < n; ++i) sorted_[fill[cell_of_[i]]++] = static_cast<uint32_t>(i);
+  }
+  std::vector<uint32_t> found;
+  for (size_t i = 0; i < n; ++i) {
+    found.clear();
+    int cx, cy, cz;
+    cell_coord(spheres.pos[i], cx, cy, cz);
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int z = cz + dz;
+      if (z < 0 || z >= nz) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = cy + dy;
+        if (y < 0 || y >= ny) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = cx + dx;
+          if (x < 0 || x >= nx) continue;
+          const size_t c = (static_cast<size_t>(z) * ny + y) * nx + x;
+          for (uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
+            const uint32_t j = sorted_[s];
+            if (j <= i || spheres.body[j] == spheres.body[i]) continue;
+            const double cut = spheres.radius[i] + spheres.radius[j] + skin_m_;
+            if ((spheres.pos[j] - spheres.pos[i]).squaredNorm() < cut * cut) found.push_back(j);
+          }
+        }
+      }
+    }
+    std::sort(found.begin(), found.end());
+    // Merge with the old sorted partner list of i to carry history over.
+    uint32_t k_old = (i + 1 < offsets_.size()) ? offsets_[i] : 0;
+    const uint32_t k_old_end = (i + 1 < offsets_.size()) ? offsets_[i + 1] : 0;
+    for (uint32_t j : found) {
+      while (k_old < k_old_end && partners_[k_old] < j) ++k_old;
+      new_partners_.push_back(j);
+      new_states_.push_back((k_old < k_old_end && partners_[k_old] == j) ? states_[k_old] : contact::ContactState{});
+    }
+    new_offsets_[i + 1] = static_cast<uint32_t>(new_partners_.size());
+  }
+  offsets_.swap(new_offsets_);
+  partners_.swap(new_partners_);
+  states_.swap(new_states_);
+}
+
+void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count) {
+  // Removed spheres never come back, so kept pairs keep their relative order by i;
+  // partners of one i can change order only if indices are permuted, so re-sort.
+  std::vector<std::vector<std::pair<uint32_t, contact::ContactState>>> rows(new_count);
+  for (size_t i = 0; i + 1 < offsets_.size(); ++i) {
+    const uint32_t ni = new_index[i];
+    if (ni == UINT32_MAX) continue;
+    for (uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+      const uint32_t nj = new_index[partners_[k]];
+      if (nj == UINT32_MAX) continue;
+      if (ni < nj) rows[ni].emplace_back(nj, states_[k]);
+      else rows[nj].emplace_back(ni, states_[k]);
+    }
+  }
+  offsets_.assign(new_count + 1, 0);
+  partners_.clear();
+  states_.clear();
+  for (size_t i = 0; i < new_count; ++i) {
+    std::sort(rows[i].begin(), rows[i].end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (const auto& [j, s] : rows[i]) {
+      partners_.push_back(j);
+      states_.push_back(s);
+    }
+    offsets_[i + 1] = static_cast<uint32_t>(partners_.size());
+  }
+  std::vector<Vec3> pos(new_count, Vec3::Zero());
+  for (size_t i = 0; i < new_index.size() && i < built_pos_.size(); ++i) {
+    if (new_index[i] != UINT32_MAX) pos[new_index[i]] = built_pos_[i];
+  }
+  built_pos_.swap(pos);
+}
+
+}  // namespace snowpile::dem

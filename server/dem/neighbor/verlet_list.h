@@ -1,0 +1,54 @@
+#pragma once
+/// Neighbor search: a linked-cell grid builds a Verlet list of sphere pairs within
+/// r_i + r_j + skin; the list is rebuilt once any sphere has moved more than half
+/// the skin. Contact history lives in the list and is carried across rebuilds.
+#include <cstdint>
+#include <vector>
+
+#include "server/dem/contact/pair_model.h"
+#include "server/dem/particles.h"
+
+namespace snowpile::dem {
+
+class VerletList {
+ public:
+  explicit VerletList(double skin_m = 0.0) : skin_m_(skin_m) {}
+
+  void set_skin(double skin_m) { skin_m_ = skin_m; }
+  double skin_m() const { return skin_m_; }
+
+  /// True when some sphere moved more than skin/2 since the last build (or the
+  /// sphere count changed).
+  bool needs_rebuild(const Spheres& spheres) const;
+
+  /// Rebuilds the pair list in O(N) with a cell grid; pairs inside one body are
+  /// left out. History of pairs that stay neighbors is kept.
+  void rebuild(const Spheres& spheres);
+
+  /// Renumbers spheres after some were removed: `new_index[old]` is the new index
+  /// or UINT32_MAX for a removed sphere. History of kept pairs is kept.
+  void remap(const std::vector<uint32_t>& new_index, size_t new_count);
+
+  size_t sphere_count() const { return offsets_.empty() ? 0 : offsets_.size() - 1; }
+  size_t pair_count() const { return partners_.size(); }
+  uint32_t begin(size_t i) const { return offsets_[i]; }
+  uint32_t end(size_t i) const { return offsets_[i + 1]; }
+  uint32_t partner(size_t k) const { return partners_[k]; }
+  contact::ContactState& state(size_t k) { return states_[k]; }
+  const contact::ContactState& state(size_t k) const { return states_[k]; }
+  uint64_t builds() const { return builds_; }
+
+ private:
+  double skin_m_;
+  std::vector<uint32_t> offsets_;   // CSR over sphere i: pairs (i, j > i)
+  std::vector<uint32_t> partners_;
+  std::vector<contact::ContactState> states_;
+  std::vector<Vec3> built_pos_;
+  uint64_t builds_ = 0;
+  // Scratch reused between builds.
+  std::vector<uint32_t> cell_start_, cell_of_, sorted_;
+  std::vector<uint32_t> new_offsets_, new_partners_;
+  std::vector<contact::ContactState> new_states_;
+};
+
+}  // namespace snowpile::dem

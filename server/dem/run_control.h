@@ -1,0 +1,38 @@
+#pragma once
+/// How a running scene talks to the outside: progress to an observer, a cancel
+/// token checked between steps.
+#include <atomic>
+#include <cstdint>
+#include <stdexcept>
+
+namespace snowpile::dem {
+
+struct Progress {
+  double simulated_time_s = 0.0;
+  double end_time_s = 0.0;  // the scene's limit, for a progress fraction
+  uint64_t steps = 0;
+  uint32_t particles = 0;
+  double pile_mass_kg = 0.0;
+  double steps_per_s = 0.0;
+  double fraction = 0.0;  // 0..1, the scene's best estimate
+};
+
+class ProgressObserver {
+ public:
+  virtual ~ProgressObserver() = default;
+  virtual void on_progress(const Progress& progress) = 0;
+};
+
+struct RunControl {
+  const std::atomic<bool>* cancel = nullptr;
+  ProgressObserver* observer = nullptr;
+  double report_interval_s = 0.5;  // wall-clock seconds between progress reports
+};
+
+/// Thrown when the cancel token was set; the scene stops between two steps.
+class Cancelled : public std::runtime_error {
+ public:
+  Cancelled() : std::runtime_error("cancelled") {}
+};
+
+}  // namespace snowpile::dem

@@ -1,0 +1,422 @@
+#include "server/dem/simulation.h"
+
+#include <omp.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "server/dem/contact/effective.h"
+#include "server/dem/integrate/rotation.h"
+
+namespace snowpile::dem {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double scalar_inertia(const Vec3& principal) { return principal.mean(); }
+
+// Largest energy an adhesive contact can hand back to the bodies: twice the
+// pull-off force times the detachment distance bounds the JKR/DMT loop.
+double adhesion_energy_bound(const InteractionTable& table, const contact::ContactOptions& options,
+                             double r_max) {
+  double bound = 0.0;
+  for (size_t a = 0; a < table.size(); ++a) {
+    for (size_t b = 0; b < table.size(); ++b) {
+      const auto& p = table.pair(a, b);
+      if (options.adhesion == contact::AdhesionKind::kNone || p.work_of_adhesion_j_m2 <= 0.0) continue;
+      const contact::JkrAdhesion::Params jp{p.e_eff_pa, r_max, p.work_of_adhesion_j_m2};
+      const double reach = options.adhesion == contact::AdhesionKind::kJkr
+                               ? std::abs(contact::JkrAdhesion::kEndPointOverlap) + 1.0
+                               : 1.0;
+      bound = std::max(bound, 2.0 * contact::pulloff_force_n(options, p, r_max) * reach *
+                                  contact::JkrAdhesion::overlap_unit_m(jp));
+    }
+  }
+  return bound;
+}
+
+}  // namespace
+
+Simulation::Simulation(SimulationConfig config, InteractionTable interactions)
+    : config_(std::move(config)), interactions_(std::move(interactions)), neighbors_(config_.neighbor_skin_m) {}
+
+uint32_t Simulation::add_sphere(const Vec3& pos_m, const Vec3& vel_m_s, double radius_m, uint16_t material,
+                                uint32_t type, Motion motion) {
+  const auto& mat = interactions_.materials().at(material);
+  const double mass = mat.density_kg_m3 * 4.0 / 3.0 * kPi * radius_m * radius_m * radius_m;
+  const uint32_t b = static_cast<uint32_t>(bodies_.size());
+  bodies_.pos.push_back(pos_m);
+  bodies_.vel.push_back(vel_m_s);
+  bodies_.force.push_back(Vec3::Zero());
+  bodies_.torque.push_back(Vec3::Zero());
+  bodies_.omega.push_back(Vec3::Zero());
+  bodies_.ang_mom.push_back(Vec3::Zero());
+  bodies_.orientation.push_back(Quat::Identity());
+  bodies_.inertia.push_back(Vec3::Constant(0.4 * mass * radius_m * radius_m));
+  bodies_.mass.push_back(mass);
+  bodies_.volume_radius.push_back(radius_m);
+  bodies_.motion.push_back(motion);
+  bodies_.first_sphere.push_back(static_cast<uint32_t>(spheres_.size()));
+  bodies_.sphere_count.push_back(1);
+  bodies_.type.push_back(type);
+  spheres_.pos.push_back(pos_m);
+  spheres_.offset.push_back(Vec3::Zero());
+  spheres_.radius.push_back(radius_m);
+  spheres_.body.push_back(b);
+  spheres_.material.push_back(material);
+  if (forces_ready_) energy_reference_j_ += 0.5 * mass * vel_m_s.squaredNorm() - mass * config_.gravity_m_s2.dot(pos_m);
+  return b;
+}
+
+uint32_t Simulation::add_clump(const Vec3& pos_m, const Quat& orientation, const Vec3& vel_m_s,
+                               const std::vector<MemberSphere>& members, uint16_t material, uint32_t type) {
+  const auto& mat = interactions_.materials().at(material);
+  const MassProperties props = union_mass_properties(members);
+  // Principal axes of the inertia tensor become the body frame.
+  Eigen::SelfAdjointEigenSolver<Mat3> eig(props.inertia_per_density * mat.density_kg_m3);
+  Mat3 axes = eig.eigenvectors();
+  if (axes.determinant() < 0.0) axes.col(2) *= -1.0;
+  const Quat body_to_clump(axes);
+  const double mass = props.volume_m3 * mat.density_kg_m3;
+  const uint32_t b = static_cast<uint32_t>(bodies_.size());
+  bodies_.pos.push_back(pos_m);
+  bodies_.vel.push_back(vel_m_s);
+  bodies_.force.push_back(Vec3::Zero());
+  bodies_.torque.push_back(Vec3::Zero());
+  bodies_.omega.push_back(Vec3::Zero());
+  bodies_.ang_mom.push_back(Vec3::Zero());
+  bodies_.orientation.push_back((orientation * body_to_clump).normalized());
+  bodies_.inertia.push_back(eig.eigenvalues());
+  bodies_.mass.push_back(mass);
+  bodies_.volume_radius.push_back(std::cbrt(props.volume_m3 * 3.0 / (4.0 * kPi)));
+  bodies_.motion.push_back(Motion::kDynamic);
+  bodies_.first_sphere.push_back(static_cast<uint32_t>(spheres_.size()));
+  bodies_.sphere_count.push_back(static_cast<uint32_t>(members.size()));
+  bodies_.type.push_back(type);
+  for (const auto& m : members) {
+    const Vec3 offset = body_to_clump.conjugate() * (m.center_m - props.center_of_mass_m);
+    spheres_.offset.push_back(offset);
+    spheres_.pos.push_back(pos_m + bodies_.orientation.back() * offset);
+    spheres_.radius.push_back(m.radius_m);
+    spheres_.body.push_back(b);
+    spheres_.material.push_back(material);
+  }
+  if (forces_ready_) energy_reference_j_ += 0.5 * mass * vel_m_s.squaredNorm() - mass * config_.gravity_m_s2.dot(pos_m);
+  return b;
+}
+
+size_t Simulation::add_wall(const Wall& wall) {
+  walls_.push_back(wall);
+  return walls_.size() - 1;
+}
+
+void Simulation::set_angular_velocity(uint32_t b, const Vec3& omega) {
+  const Quat& q = bodies_.orientation[b];
+  const Vec3 w_body = q.conjugate() * omega;
+  bodies_.ang_mom[b] = q * Vec3(w_body.cwiseProduct(bodies_.inertia[b]));
+  bodies_.omega[b] = omega;
+}
+
+void Simulation::update_sphere_positions() {
+  const size_t nb = bodies_.size();
+  for (size_t b = 0; b < nb; ++b) {
+    const uint32_t s0 = bodies_.first_sphere[b];
+    if (bodies_.sphere_count[b] == 1) {
+      spheres_.pos[s0] = bodies_.pos[b];
+      continue;
+    }
+    for (uint32_t s = s0; s < s0 + bodies_.sphere_count[b]; ++s) {
+      spheres_.pos[s] = bodies_.pos[b] + bodies_.orientation[b] * spheres_.offset[s];
+    }
+  }
+}
+
+void Simulation::ensure_wall_states() {
+  const size_t need = spheres_.size() * walls_.size();
+  if (wall_states_.size() < need) wall_states_.resize(need);
+}
+
+double Simulation::kinetic_energy_j() const {
+  double e = 0.0;
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    if (bodies_.motion[b] != Motion::kDynamic) continue;
+    e += 0.5 * bodies_.mass[b] * bodies_.vel[b].squaredNorm() + 0.5 * bodies_.omega[b].dot(bodies_.ang_mom[b]);
+  }
+  return e;
+}
+
+double Simulation::mechanical_energy_j() const {
+  double e = kinetic_energy_j();
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    if (bodies_.motion[b] != Motion::kDynamic) continue;
+    e -= bodies_.mass[b] * config_.gravity_m_s2.dot(bodies_.pos[b]);
+  }
+  return e;
+}
+
+void Simulation::compute_forces() {
+  const size_t nb = bodies_.size();
+  const size_t ns = spheres_.size();
+  const size_t nw = walls_.size();
+  const double dt = config_.time_step_s;
+  const auto& options = config_.contact;
+  ensure_wall_states();
+
+  // Velocities the velocity-dependent forces see (see SimulationConfig).
+  vel_est_.resize(nb);
+  omega_est_.resize(nb);
+  for (size_t b = 0; b < nb; ++b) {
+    vel_est_[b] = bodies_.vel[b];
+    omega_est_[b] = bodies_.omega[b];
+    if (config_.synchronized_verlet && forces_ready_ && bodies_.motion[b] == Motion::kDynamic) {
+      vel_est_[b] += 0.5 * dt * bodies_.force[b] / bodies_.mass[b];
+      const Vec3 l = bodies_.ang_mom[b] + 0.5 * dt * bodies_.torque[b];
+      omega_est_[b] = bodies_.is_clump(b) ? angular_velocity(bodies_.orientation[b], l, bodies_.inertia[b])
+                                          : Vec3(l / bodies_.inertia[b].x());
+    }
+  }
+
+  const int threads = config_.threads > 0 ? config_.threads : omp_get_max_threads();
+  thread_force_.resize(threads);
+  thread_torque_.resize(threads);
+  double max_ratio = 0.0, max_overlap = 0.0;
+  uint32_t active = 0;
+
+#pragma omp parallel num_threads(threads) reduction(max : max_ratio, max_overlap) reduction(+ : active)
+  {
+    const int tid = omp_get_thread_num();
+    auto& force = thread_force_[tid];
+    auto& torque = thread_torque_[tid];
+    force.assign(nb, Vec3::Zero());
+    torque.assign(nb, Vec3::Zero());
+
+    auto inv_mass = [&](uint32_t b) {
+      return bodies_.motion[b] == Motion::kDynamic ? 1.0 / bodies_.mass[b] : 0.0;
+    };
+    auto inv_inertia = [&](uint32_t b) {
+      return bodies_.motion[b] == Motion::kDynamic ? 1.0 / scalar_inertia(bodies_.inertia[b]) : 0.0;
+    };
+
+#pragma omp for schedule(dynamic, 64)
+    for (size_t i = 0; i < ns; ++i) {
+      const uint32_t bi = spheres_.body[i];
+      const Vec3& pi = spheres_.pos[i];
+      const double ri = spheres_.radius[i];
+      for (uint32_t k = neighbors_.begin(i); k < neighbors_.end(i); ++k) {
+        const uint32_t j = neighbors_.partner(k);
+        auto& state = neighbors_.state(k);
+        const Vec3 d = pi - spheres_.pos[j];
+        const double rj = spheres_.radius[j];
+        const double dist2 = d.squaredNorm();
+        // Quick reject: apart and not holding an attached (JKR) contact.
+        if (!state.active && dist2 >= (ri + rj) * (ri + rj)) continue;
+        const uint32_t bj = spheres_.body[j];
+        const double dist = std::sqrt(dist2);
+        contact::ContactInput in;
+        in.normal = d / dist;
+        in.overlap_m = ri + rj - dist;
+        in.r_eff_m = contact::effective_radius(ri, rj);
+        const double im = inv_mass(bi) + inv_mass(bj);
+        // Two driven bodies: damping sees their real masses.
+        in.m_eff_kg = im > 0.0 ? 1.0 / im : contact::effective_mass(bodies_.mass[bi], bodies_.mass[bj]);
+        in.lever_i_m = ri - 0.5 * in.overlap_m;
+        in.lever_j_m = rj - 0.5 * in.overlap_m;
+        const Vec3 cp = pi - in.lever_i_m * in.normal;
+        const Vec3 arm_i = cp - bodies_.pos[bi];
+        const Vec3 arm_j = cp - bodies_.pos[bj];
+        in.v_rel = (vel_est_[bi] + omega_est_[bi].cross(arm_i)) - (vel_est_[bj] + omega_est_[bj].cross(arm_j));
+        in.omega_rel = omega_est_[bi] - omega_est_[bj];
+        const double ii = inv_inertia(bi), ij = inv_inertia(bj);
+        const double ri_inv = ii > 0.0 ? 1.0 / (1.0 / ii + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m) : 0.0;
+        const double rj_inv = ij > 0.0 ? 1.0 / (1.0 / ij + bodies_.mass[bj] * in.lever_j_m * in.lever_j_m) : 0.0;
+        in.rolling_inertia_kg_m2 = (ri_inv + rj_inv) > 0.0 ? 1.0 / (ri_inv + rj_inv) : kInf;
+        in.rolling_compliance = in.lever_i_m * ii + in.lever_j_m * ij;
+        in.dt_s = dt;
+        const auto& pair = interactions_.pair(spheres_.material[i], spheres_.material[j]);
+        const auto out = contact::evaluate_contact(options, pair, in, state);
+        if (!out.in_contact) continue;
+        ++active;
+        max_ratio = std::max(max_ratio, in.overlap_m / std::min(ri, rj));
+        max_overlap = std::max(max_overlap, in.overlap_m);
+        force[bi] += out.force_on_i;
+        force[bj] -= out.force_on_i;
+        torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
+        torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
+      }
+      for (size_t w = 0; w < nw; ++w) {
+        auto& state = wall_states_[i * nw + w];
+        const WallProximity prox = wall_proximity(walls_[w], pi);
+        if (!state.active && prox.distance_m >= ri) continue;
+        contact::ContactInput in;
+        in.normal = prox.normal;
+        in.overlap_m = ri - prox.distance_m;
+        in.r_eff_m = ri;
+        in.m_eff_kg = bodies_.mass[bi];
+        in.lever_i_m = ri - 0.5 * in.overlap_m;
+        in.lever_j_m = 0.0;
+        const Vec3 cp = pi - in.lever_i_m * in.normal;
+        const Vec3 arm_i = cp - bodies_.pos[bi];
+        in.v_rel = vel_est_[bi] + omega_est_[bi].cross(arm_i);
+        in.omega_rel = omega_est_[bi];
+        const double ii = inv_inertia(bi);
+        in.rolling_inertia_kg_m2 =
+            ii > 0.0 ? 1.0 / ii + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
+        in.rolling_compliance = in.lever_i_m * ii;
+        in.dt_s = dt;
+        const auto& pair = interactions_.pair(spheres_.material[i], walls_[w].material);
+        const auto out = contact::evaluate_contact(options, pair, in, state);
+        if (!out.in_contact) continue;
+        ++active;
+        max_ratio = std::max(max_ratio, in.overlap_m / ri);
+        max_overlap = std::max(max_overlap, in.overlap_m);
+        force[bi] += out.force_on_i;
+        torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
+      }
+    }
+
+    // Reduce the per-thread buffers, then add body forces.
+#pragma omp for schedule(static)
+    for (size_t b = 0; b < nb; ++b) {
+      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+      for (int k = 0; k < threads; ++k) {
+        f += thread_force_[k][b];
+        t += thread_torque_[k][b];
+      }
+      f += bodies_.mass[b] * config_.gravity_m_s2;
+      if (config_.drag_enabled) f += Drag::force(config_.drag, vel_est_[b], bodies_.volume_radius[b]);
+      bodies_.force[b] = f;
+      bodies_.torque[b] = t;
+    }
+  }
+
+  stats_.active_contacts = active;
+  stats_.max_overlap_ratio = std::max(stats_.max_overlap_ratio, max_ratio);
+  stats_.max_overlap_m = std::max(stats_.max_overlap_m, max_overlap);
+  if (max_ratio > config_.max_overlap_ratio) {
+    std::ostringstream msg;
+    msg << "overlap of " << max_ratio * 100.0 << "% of a radius exceeds the limit of "
+        << config_.max_overlap_ratio * 100.0 << "% at step " << stats_.steps
+        << " (time step too large for the impact speed, or stiffness too low)";
+    throw NumericalFault(FaultKind::kExcessiveOverlap, stats_.steps, deepest_overlap_body(), msg.str());
+  }
+  for (size_t b = 0; b < nb; ++b) {
+    if (!bodies_.force[b].allFinite() || !bodies_.torque[b].allFinite() || !bodies_.pos[b].allFinite()) {
+      std::ostringstream msg;
+      msg << "non-finite force or position on particle " << b << " at step " << stats_.steps;
+      throw NumericalFault(FaultKind::kNonFinite, stats_.steps, static_cast<uint32_t>(b), msg.str());
+    }
+  }
+}
+
+uint32_t Simulation::deepest_overlap_body() const {
+  double worst = -kInf;
+  uint32_t body = 0;
+  for (size_t i = 0; i < spheres_.size(); ++i) {
+    for (uint32_t k = neighbors_.begin(i); k < neighbors_.end(i); ++k) {
+      const uint32_t j = neighbors_.partner(k);
+      const double ratio = (spheres_.radius[i] + spheres_.radius[j] - (spheres_.pos[i] - spheres_.pos[j]).norm()) /
+                           std::min(spheres_.radius[i], spheres_.radius[j]);
+      if (ratio > worst) {
+        worst = ratio;
+        body = spheres_.body[i];
+      }
+    }
+    for (const auto& w : walls_) {
+      const double ratio = 1.0 - wall_proximity(w, spheres_.pos[i]).distance_m / spheres_.radius[i];
+      if (ratio > worst) {
+        worst = ratio;
+        body = spheres_.body[i];
+      }
+    }
+  }
+  return body;
+}
+
+void Simulation::check_energy() {
+  const double ke = kinetic_energy_j();
+  double z_lo = kInf, z_hi = -kInf, mass = 0.0;
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    if (bodies_.motion[b] != Motion::kDynamic) continue;
+    const double h = -config_.gravity_m_s2.normalized().dot(bodies_.pos[b]);
+    z_lo = std::min(z_lo, h);
+    z_hi = std::max(z_hi, h);
+    mass += bodies_.mass[b];
+  }
+  if (mass <= 0.0) return;
+  const double g = config_.gravity_m_s2.norm();
+  energy_scale_j_ = std::max(energy_scale_j_, ke + mass * g * (z_hi - z_lo));
+  const double e = mechanical_energy_j();
+  double r_max = 0.0;
+  for (double r : spheres_.radius) r_max = std::max(r_max, r);
+  const double allowance = config_.energy_growth_tolerance * energy_scale_j_ +
+                           stats_.active_contacts * adhesion_energy_bound(interactions_, config_.contact, r_max);
+  if (e - energy_reference_j_ > allowance) {
+    std::ostringstream msg;
+    msg << "mechanical energy grew by " << (e - energy_reference_j_) << " J without input (allowed "
+        << allowance << " J) at step " << stats_.steps << ": the integration is unstable";
+    throw NumericalFault(FaultKind::kEnergyGrowth, stats_.steps, 0, msg.str());
+  }
+}
+
+void Simulation::step() {
+  const double dt = config_.time_step_s;
+  if (neighbors_.skin_m() <= 0.0) {
+    double r_min = kInf;
+    for (double r : spheres_.radius) r_min = std::min(r_min, r);
+    neighbors_.set_skin(config_.neighbor_skin_m > 0.0 ? config_.neighbor_skin_m
+                                                      : 0.4 * (r_min < kInf ? r_min : 1e-3));
+  }
+  if (!forces_ready_) {
+    update_sphere_positions();
+    neighbors_.rebuild(spheres_);
+    compute_forces();
+    forces_ready_ = true;
+    energy_reference_j_ = mechanical_energy_j();
+  }
+  const size_t nb = bodies_.size();
+  for (size_t b = 0; b < nb; ++b) {
+    switch (bodies_.motion[b]) {
+      case Motion::kFrozen:
+        continue;
+      case Motion::kKinematic:
+        bodies_.pos[b] += dt * bodies_.vel[b];
+        continue;
+      case Motion::kDynamic:
+        break;
+    }
+    bodies_.vel[b] += 0.5 * dt * bodies_.force[b] / bodies_.mass[b];
+    bodies_.ang_mom[b] += 0.5 * dt * bodies_.torque[b];
+    bodies_.pos[b] += dt * bodies_.vel[b];
+    if (bodies_.is_clump(b)) {
+      rotate_free_body(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b], dt);
+      bodies_.omega[b] = angular_velocity(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b]);
+    } else {
+      bodies_.omega[b] = bodies_.ang_mom[b] / bodies_.inertia[b].x();
+    }
+  }
+  update_sphere_positions();
+  if (neighbors_.needs_rebuild(spheres_)) neighbors_.rebuild(spheres_);
+  compute_forces();
+  for (size_t b = 0; b < nb; ++b) {
+    if (bodies_.motion[b] != Motion::kDynamic) continue;
+    bodies_.vel[b] += 0.5 * dt * bodies_.force[b] / bodies_.mass[b];
+    bodies_.ang_mom[b] += 0.5 * dt * bodies_.torque[b];
+    bodies_.omega[b] = bodies_.is_clump(b)
+                           ? angular_velocity(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b])
+                           : Vec3(bodies_.ang_mom[b] / bodies_.inertia[b].x());
+  }
+  ++stats_.steps;
+  stats_.simulated_time_s += dt;
+  stats_.particle_steps += nb;
+  stats_.neighbor_builds = neighbors_.builds();
+  if (config_.energy_check_interval_steps > 0 && stats_.steps % config_.energy_check_interval_steps == 0) {
+    check_energy();
+  }
+}
+
+}  // namespace snowpile::dem

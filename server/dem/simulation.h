@@ -1,0 +1,127 @@
+#pragma once
+/// The DEM engine: bodies, walls, neighbor list and the step loop. It never prints;
+/// progress goes to an observer and faults end the run with a typed error.
+#include <atomic>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "server/dem/clump.h"
+#include "server/dem/contact/pair_model.h"
+#include "server/dem/forces/drag.h"
+#include "server/dem/materials.h"
+#include "server/dem/neighbor/verlet_list.h"
+#include "server/dem/particles.h"
+#include "server/dem/walls/wall.h"
+
+namespace snowpile::dem {
+
+struct SimulationConfig {
+  double time_step_s = 1e-7;
+  Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
+  bool drag_enabled = false;
+  DragParams drag;
+  contact::ContactOptions contact;
+  /// Velocity-dependent forces (damping, drag) see the full-step velocity
+  /// estimate v(n+1/2) + dt/2 a(n) instead of the half-step velocity, so they are
+  /// consistent with the full-step positions (Vyas et al. 2025,
+  /// doi:10.1016/j.cpc.2025.109524).
+  bool synchronized_verlet = true;
+  /// Health: a run fails when an overlap exceeds this fraction of the smaller radius.
+  double max_overlap_ratio = 0.05;
+  /// Health: a run fails when mechanical energy exceeds what went in by this
+  /// fraction of the energy scale of the run.
+  double energy_growth_tolerance = 0.1;
+  uint32_t energy_check_interval_steps = 1000;
+  /// Verlet skin; 0 picks 0.4 of the smallest radius.
+  double neighbor_skin_m = 0.0;
+  /// Threads of the force loop; 0 leaves OpenMP's default.
+  int threads = 0;
+};
+
+enum class FaultKind { kNonFinite, kExcessiveOverlap, kEnergyGrowth };
+
+/// A numerical fault: names what happened, at which step, to which particle.
+class NumericalFault : public std::runtime_error {
+ public:
+  NumericalFault(FaultKind kind, uint64_t step, uint32_t body, const std::string& what)
+      : std::runtime_error(what), kind_(kind), step_(step), body_(body) {}
+  FaultKind kind() const { return kind_; }
+  uint64_t step() const { return step_; }
+  uint32_t body() const { return body_; }
+
+ private:
+  FaultKind kind_;
+  uint64_t step_;
+  uint32_t body_;
+};
+
+/// Counters of one run.
+struct SimulationStats {
+  uint64_t steps = 0;
+  double simulated_time_s = 0.0;
+  double max_overlap_ratio = 0.0;
+  double max_overlap_m = 0.0;
+  uint64_t particle_steps = 0;
+  uint64_t neighbor_builds = 0;
+  uint32_t active_contacts = 0;  // in the last force evaluation
+};
+
+class Simulation {
+ public:
+  Simulation(SimulationConfig config, InteractionTable interactions);
+
+  /// Adds a sphere body and returns its body index.
+  uint32_t add_sphere(const Vec3& pos_m, const Vec3& vel_m_s, double radius_m, uint16_t material,
+                      uint32_t type = 0, Motion motion = Motion::kDynamic);
+  /// Adds a rigid clump; `members` are given in the clump's own frame (any origin),
+  /// `orientation` turns that frame into the world frame, `pos_m` is where the
+  /// centre of mass goes.
+  uint32_t add_clump(const Vec3& pos_m, const Quat& orientation, const Vec3& vel_m_s,
+                     const std::vector<MemberSphere>& members, uint16_t material, uint32_t type = 0);
+  size_t add_wall(const Wall& wall);
+
+  /// Sets a body's angular velocity (world frame) through its angular momentum.
+  void set_angular_velocity(uint32_t body, const Vec3& omega_rad_s);
+
+  /// Advances one time step.
+  void step();
+
+  const Bodies& bodies() const { return bodies_; }
+  Bodies& mutable_bodies() { return bodies_; }
+  const Spheres& spheres() const { return spheres_; }
+  const std::vector<Wall>& walls() const { return walls_; }
+  const SimulationConfig& config() const { return config_; }
+  const InteractionTable& interactions() const { return interactions_; }
+  const SimulationStats& stats() const { return stats_; }
+  double time_s() const { return stats_.simulated_time_s; }
+
+  double kinetic_energy_j() const;
+  /// Kinetic plus gravitational potential energy.
+  double mechanical_energy_j() const;
+
+ private:
+  void update_sphere_positions();
+  void compute_forces();
+  void check_energy();
+  void ensure_wall_states();
+  uint32_t deepest_overlap_body() const;
+
+  SimulationConfig config_;
+  InteractionTable interactions_;
+  Bodies bodies_;
+  Spheres spheres_;
+  std::vector<Wall> walls_;
+  VerletList neighbors_;
+  std::vector<contact::ContactState> wall_states_;  // sphere-major, walls_.size() per sphere
+  std::vector<Vec3> vel_est_, omega_est_;
+  std::vector<std::vector<Vec3>> thread_force_, thread_torque_;
+  SimulationStats stats_;
+  bool forces_ready_ = false;
+  double energy_reference_j_ = 0.0;  // E at start plus energy put in since
+  double energy_scale_j_ = 0.0;
+  size_t energy_bodies_ = 0;
+};
+
+}  // namespace snowpile::dem
