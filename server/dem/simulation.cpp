@@ -115,11 +115,23 @@ size_t Simulation::add_wall(const Wall& wall) {
   return walls_.size() - 1;
 }
 
+void Simulation::set_velocity(uint32_t b, const Vec3& vel) {
+  const double before = 0.5 * bodies_.mass[b] * bodies_.vel[b].squaredNorm();
+  bodies_.vel[b] = vel;
+  if (forces_ready_ && bodies_.motion[b] == Motion::kDynamic) {
+    energy_reference_j_ += 0.5 * bodies_.mass[b] * vel.squaredNorm() - before;
+  }
+}
+
 void Simulation::set_angular_velocity(uint32_t b, const Vec3& omega) {
+  const double before = 0.5 * bodies_.omega[b].dot(bodies_.ang_mom[b]);
   const Quat& q = bodies_.orientation[b];
   const Vec3 w_body = q.conjugate() * omega;
   bodies_.ang_mom[b] = q * Vec3(w_body.cwiseProduct(bodies_.inertia[b]));
   bodies_.omega[b] = omega;
+  if (forces_ready_ && bodies_.motion[b] == Motion::kDynamic) {
+    energy_reference_j_ += 0.5 * omega.dot(bodies_.ang_mom[b]) - before;
+  }
 }
 
 void Simulation::update_sphere_positions() {
@@ -230,12 +242,16 @@ void Simulation::compute_forces() {
         const Vec3 arm_i = cp - bodies_.pos[bi];
         const Vec3 arm_j = cp - bodies_.pos[bj];
         in.v_rel = (vel_est_[bi] + omega_est_[bi].cross(arm_i)) - (vel_est_[bj] + omega_est_[bj].cross(arm_j));
-        in.omega_rel = omega_est_[bi] - omega_est_[bj];
+        in.slip_rel = (bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
+                      (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j));
+        in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
         const double ii = inv_inertia(bi), ij = inv_inertia(bj);
         const double ri_inv = ii > 0.0 ? 1.0 / (1.0 / ii + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m) : 0.0;
         const double rj_inv = ij > 0.0 ? 1.0 / (1.0 / ij + bodies_.mass[bj] * in.lever_j_m * in.lever_j_m) : 0.0;
         in.rolling_inertia_kg_m2 = (ri_inv + rj_inv) > 0.0 ? 1.0 / (ri_inv + rj_inv) : kInf;
-        in.rolling_compliance = in.lever_i_m * ii + in.lever_j_m * ij;
+        // Rolling couples spin to translation through the contact: the moment that
+        // stops the relative rolling in one step acts on I + m l^2 of each body.
+        in.rolling_compliance = in.lever_i_m * ri_inv + in.lever_j_m * rj_inv;
         in.dt_s = dt;
         const auto& pair = interactions_.pair(spheres_.material[i], spheres_.material[j]);
         const auto out = contact::evaluate_contact(options, pair, in, state);
@@ -262,11 +278,12 @@ void Simulation::compute_forces() {
         const Vec3 cp = pi - in.lever_i_m * in.normal;
         const Vec3 arm_i = cp - bodies_.pos[bi];
         in.v_rel = vel_est_[bi] + omega_est_[bi].cross(arm_i);
-        in.omega_rel = omega_est_[bi];
+        in.slip_rel = bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i);
+        in.omega_rel = bodies_.omega[bi];
         const double ii = inv_inertia(bi);
         in.rolling_inertia_kg_m2 =
             ii > 0.0 ? 1.0 / ii + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
-        in.rolling_compliance = in.lever_i_m * ii;
+        in.rolling_compliance = ii > 0.0 ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
         in.dt_s = dt;
         const auto& pair = interactions_.pair(spheres_.material[i], walls_[w].material);
         const auto out = contact::evaluate_contact(options, pair, in, state);
@@ -297,6 +314,7 @@ void Simulation::compute_forces() {
   stats_.active_contacts = active;
   stats_.max_overlap_ratio = std::max(stats_.max_overlap_ratio, max_ratio);
   stats_.max_overlap_m = std::max(stats_.max_overlap_m, max_overlap);
+  stats_.last_max_overlap_ratio = max_ratio;
   if (max_ratio > config_.max_overlap_ratio) {
     std::ostringstream msg;
     msg << "overlap of " << max_ratio * 100.0 << "% of a radius exceeds the limit of "

@@ -63,6 +63,7 @@ struct SimulationStats {
   double simulated_time_s = 0.0;
   double max_overlap_ratio = 0.0;
   double max_overlap_m = 0.0;
+  double last_max_overlap_ratio = 0.0;  // in the last force evaluation
   uint64_t particle_steps = 0;
   uint64_t neighbor_builds = 0;
   uint32_t active_contacts = 0;  // in the last force evaluation
@@ -82,7 +83,11 @@ class Simulation {
                      const std::vector<MemberSphere>& members, uint16_t material, uint32_t type = 0);
   size_t add_wall(const Wall& wall);
 
-  /// Sets a body's angular velocity (world frame) through its angular momentum.
+  /// Sets a body's velocity. Energy given this way counts as input for the
+  /// energy health check.
+  void set_velocity(uint32_t body, const Vec3& vel_m_s);
+  /// Sets a body's angular velocity (world frame) through its angular momentum;
+  /// counted as input like set_velocity.
   void set_angular_velocity(uint32_t body, const Vec3& omega_rad_s);
 
   /// Advances one time step.

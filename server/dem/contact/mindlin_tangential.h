@@ -15,26 +15,29 @@ struct MindlinTangential {
 
   /// Advances the tangential spring `spring_m` (contact history) by one step and
   /// returns the tangential force on body i.
-  /// normal: unit normal from j to i; v_t: tangential velocity of i's contact
-  /// point relative to j's; damping_n_s_m: c_t of eq. 2.10; cap_n: mu * N, the
-  /// largest tangential force before sliding (eq. 2.18 or 2.21).
-  static Vec3 force(Vec3& spring_m, const Vec3& normal, const Vec3& v_t, double dt_s, double stiffness_n_m,
-                    double damping_n_s_m, double cap_n) {
+  /// normal: unit normal from j to i; slip_t: tangential displacement rate of i's
+  /// contact point relative to j's over the step (integrated by the spring); v_t:
+  /// the tangential velocity the dashpot sees; damping_n_s_m: c_t of eq. 2.10;
+  /// cap_n: mu * N, the largest tangential force before sliding (eq. 2.18 or 2.21).
+  static Vec3 force(Vec3& spring_m, const Vec3& normal, const Vec3& slip_t, const Vec3& v_t, double dt_s,
+                    double stiffness_n_m, double damping_n_s_m, double cap_n) {
     // Keep the stored spring in the current tangent plane, at its old length:
     // the contact frame rotates as the bodies roll around each other.
     const double old_len = spring_m.norm();
     spring_m -= spring_m.dot(normal) * normal;
     const double new_len = spring_m.norm();
     if (new_len > 0.0) spring_m *= old_len / new_len;
-    spring_m += v_t * dt_s;
+    spring_m += slip_t * dt_s;
+    const double spring_force = stiffness_n_m * spring_m.norm();
+    if (spring_force >= cap_n) {
+      // Sliding: the spring sits on the Coulomb limit and the force is that limit;
+      // the dashpot acts only while the contact sticks.
+      spring_m *= (spring_force > 0.0 ? cap_n / spring_force : 0.0);
+      return -stiffness_n_m * spring_m;
+    }
     Vec3 f = -stiffness_n_m * spring_m - damping_n_s_m * v_t;
     const double f_len = f.norm();
-    if (f_len > cap_n) {
-      // Sliding: the force sits on the Coulomb limit and the spring is reset to
-      // the length that gives exactly that force.
-      f *= (f_len > 0.0 ? cap_n / f_len : 0.0);
-      spring_m = stiffness_n_m > 0.0 ? Vec3(-(f + damping_n_s_m * v_t) / stiffness_n_m) : Vec3::Zero();
-    }
+    if (f_len > cap_n) f *= cap_n / f_len;
     return f;
   }
 };

@@ -100,16 +100,16 @@ ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& 
 
   // Tangential spring (eqs. 2.8-2.10) capped by Coulomb (eq. 2.18 / 2.21).
   const Vec3 v_t = in.v_rel - v_n * in.normal;
+  const Vec3 slip_t = in.slip_rel - in.slip_rel.dot(in.normal) * in.normal;
   const double k_t = MindlinTangential::stiffness_n_m(pair.g_eff_pa, n.radius_m);
   const double c_t = Damping::coefficient_n_s_m(state.damping_beta, k_t, in.m_eff_kg);
-  const Vec3 f_t = MindlinTangential::force(state.tangential_spring_m, in.normal, v_t, in.dt_s, k_t, c_t,
+  const Vec3 f_t = MindlinTangential::force(state.tangential_spring_m, in.normal, slip_t, v_t, in.dt_s, k_t, c_t,
                                             pair.sliding_friction * cap_force);
   out.force_on_i = f_n * in.normal + f_t;
 
   if (options.rolling == RollingKind::kNone || pair.rolling_friction <= 0.0) return out;
-  const Vec3 omega_roll = in.omega_rel - in.omega_rel.dot(in.normal) * in.normal;
-  const double roll_speed = omega_roll.norm();
   if (options.rolling == RollingKind::kEpsd) {
+    const Vec3 omega_roll = in.omega_rel - in.omega_rel.dot(in.normal) * in.normal;
     const double k_r = RollingEpsd::stiffness_n_m_rad(n.stiffness_n_m, pair.rolling_friction, in.r_eff_m);
     const Vec3 m = RollingEpsd::moment(state.rolling_moment_n_m, in.normal, omega_roll, in.dt_s, k_r,
                                        in.rolling_inertia_kg_m2, options.epsd_damping_ratio,
@@ -118,12 +118,19 @@ ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& 
     out.rolling_torque_j = -m;
     return out;
   }
-  if (roll_speed <= 0.0) return out;
+  // CDT acts against the whole relative angular velocity, twist included, as
+  // eq. 2.19 and EDEM do ("the angular velocity of the object at the contact
+  // point"): without it nothing would ever stop a grain spinning on its contact.
+  const double cdt_speed = in.omega_rel.norm();
+  if (cdt_speed <= 0.0) return out;
   const double roll_cap =
       options.rolling == RollingKind::kCdtAdhesive ? std::abs(n.elastic_n + 2.0 * f_pull) : cap_force;
-  const double stop = roll_speed / (in.dt_s * in.rolling_compliance);
+  // Half the moment that would stop the relative rolling in one step: the CDT
+  // torque is a sign function of the rolling direction, and this keeps a resting
+  // contact from flipping it every step (explicit dashpot at half its limit).
+  const double stop = 0.5 * cdt_speed / (in.dt_s * in.rolling_compliance);
   const double m = RollingCdt::moment_per_lever_n(pair.rolling_friction, roll_cap, stop);
-  const Vec3 dir = omega_roll / roll_speed;
+  const Vec3 dir = in.omega_rel / cdt_speed;
   out.rolling_torque_i = -m * in.lever_i_m * dir;
   out.rolling_torque_j = m * in.lever_j_m * dir;
   return out;

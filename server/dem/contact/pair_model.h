@@ -50,10 +50,11 @@ struct ContactInput {
   double m_eff_kg;
   double lever_i_m;      // distance from i's centre to the contact point
   double lever_j_m;      // 0 for a wall
-  Vec3 v_rel;            // velocity of i's contact point minus j's
-  Vec3 omega_rel;        // w_i - w_j
+  Vec3 v_rel;            // velocity of i's contact point minus j's: what dashpots see
+  Vec3 slip_rel;         // the same over the last step, (x(n+1) - x(n))/dt: what springs integrate
+  Vec3 omega_rel;        // w_i - w_j over the last step: rolling springs and directions
   double rolling_inertia_kg_m2;     // Ai et al. I_r (EPSD)
-  double rolling_compliance;        // lever_i/I_i + lever_j/I_j, 1/(kg m) (CDT limiter)
+  double rolling_compliance;        // l_i/(I_i + m_i l_i^2) + l_j/(I_j + m_j l_j^2), 1/(kg m) (CDT limiter)
   double dt_s;
 };
 

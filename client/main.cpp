@@ -1,0 +1,211 @@
+// snowpile: the command-line client. `snowpile run` embeds the DEM core for
+// one-off local runs; the service commands join with the daemon.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <google/protobuf/descriptor.h>
+
+#include "client/progress_bar.h"
+#include "server/dem/simulation.h"
+#include "server/jobs/field_path.h"
+#include "server/jobs/presets.h"
+#include "server/jobs/run.h"
+#include "server/jobs/spec.h"
+
+namespace {
+
+namespace pb = google::protobuf;
+using snowpile::jobs::SpecError;
+
+constexpr int kExitOk = 0;
+constexpr int kExitBadInput = 2;
+constexpr int kExitJobFailed = 4;
+constexpr int kExitInterrupted = 130;
+
+std::atomic<bool> g_cancel{false};
+
+void on_sigint(int) { g_cancel.store(true); }
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SpecError("--spec", "cannot read spec file '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string kind_name(const snowpile::v1::JobSpec& spec) {
+  const auto* field = spec.GetDescriptor()->FindFieldByNumber(spec.kind_case());
+  return field ? field->name() : "";
+}
+
+// Prints the scalar fields of a result message, one per line; names carry units.
+void print_message(const pb::Message& msg, const std::string& indent) {
+  const auto* desc = msg.GetDescriptor();
+  for (int i = 0; i < desc->field_count(); ++i) {
+    const auto* f = desc->field(i);
+    if (f->is_repeated() || f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) continue;
+    std::string value;
+    std::string error;
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_DOUBLE) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%.6g", msg.GetReflection()->GetDouble(msg, f));
+      value = text;
+    } else {
+      snowpile::jobs::get_field(msg, f->name(), value, error);
+    }
+    if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_STRING && value.empty()) continue;
+    std::printf("%s%-34s %s\n", indent.c_str(), f->name().c_str(), value.c_str());
+  }
+}
+
+void print_human(const snowpile::v1::JobSpec& spec, const snowpile::v1::JobResult& result) {
+  if (!spec.name().empty()) std::printf("%s\n\n", spec.name().c_str());
+  const auto* refl = result.GetReflection();
+  const auto* kind = result.GetDescriptor()->FindFieldByName(kind_name(spec));
+  if (kind && refl->HasField(result, kind)) {
+    std::printf("%s result\n", kind->name().c_str());
+    print_message(refl->GetMessage(result, kind), "  ");
+  }
+  const auto& s = result.stats();
+  std::printf("\nrun\n");
+  print_message(s, "  ");
+  for (const auto& r : s.interactions()) {
+    std::printf("\ninteraction %s-%s\n", r.material_a().c_str(), r.material_b().c_str());
+    print_message(r, "  ");
+  }
+  for (const auto& w : result.warnings()) std::fprintf(stderr, "warning: %s\n", w.c_str());
+}
+
+int run_command(const std::string& kind, const std::string& spec_file, const std::string& preset,
+                const std::vector<std::string>& sets, bool json, bool print_spec, bool quiet) {
+  std::string text;
+  if (!spec_file.empty()) {
+    text = read_file(spec_file);
+  } else {
+    const std::string name = preset.empty() ? kind : preset;
+    const auto& table = snowpile::jobs::presets();
+    const auto it = table.find(name);
+    if (it == table.end()) {
+      std::string names;
+      for (const auto& [n, _] : table) names += " " + n;
+      throw SpecError("--preset", "no preset named '" + name + "'; presets:" + names);
+    }
+    text = it->second;
+  }
+  auto spec = snowpile::jobs::parse_spec_json(text);
+  if (kind_name(spec) != kind) {
+    throw SpecError("kind", "the spec is a '" + kind_name(spec) + "' job, not '" + kind + "'");
+  }
+  for (const auto& s : sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos) throw SpecError("--set", "--set '" + s + "' is not PATH=VALUE");
+    const std::string err = snowpile::jobs::set_field(spec, s.substr(0, eq), s.substr(eq + 1));
+    if (!err.empty()) throw SpecError(s.substr(0, eq), err);
+  }
+  const auto canonical = snowpile::jobs::canonicalize(spec);
+  if (print_spec) {
+    std::printf("%s\n", snowpile::jobs::to_json(canonical, true).c_str());
+    return kExitOk;
+  }
+  snowpile::client::ProgressBar bar(stderr);
+  snowpile::dem::RunControl control;
+  control.cancel = &g_cancel;
+  if (!quiet && !json && isatty(STDERR_FILENO)) control.observer = &bar;
+  std::signal(SIGINT, on_sigint);
+  const auto result = snowpile::jobs::run_job(canonical, control);
+  bar.finish();
+  if (json) {
+    std::printf("%s\n", snowpile::jobs::to_json(result, true).c_str());
+  } else {
+    print_human(canonical, result);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "snowpile: DEM simulation of cohesive ice particles (Hertz-Mindlin + JKR), after\n"
+      "Tanneru 2020, 'Snow contamination on cars'. Parameters are the fields of the\n"
+      "JobSpec proto (proto/snowpile/v1/spec.proto); units are in the field names.\n\n"
+      "Examples:\n"
+      "  snowpile run impact                                   thesis defaults\n"
+      "  snowpile run impact --set impact.restitution=0.6 --json\n"
+      "  snowpile run pulloff --set pulloff.contact.jkr_detachment=JKR_DETACH_MAX_TENSION\n"
+      "  snowpile run impact --print-spec                      every field with its default\n"
+      "  snowpile presets                                      shipped presets"};
+  app.require_subcommand(1);
+
+  auto* run = app.add_subcommand("run", "run one job in this process and print its result");
+  std::string kind, spec_file, preset;
+  std::vector<std::string> sets;
+  bool json = false, print_spec = false, quiet = false;
+  run->add_option("kind", kind, "job kind")->required()->check(CLI::IsMember({"impact", "pulloff"}));
+  run->add_option("--spec", spec_file, "scene file: protobuf JSON of JobSpec");
+  run->add_option("--preset", preset, "a shipped preset (default: the one named like the kind)");
+  run->add_option("--set", sets, "override a field: PATH=VALUE, e.g. impact.normal_speed_m_s=1.2")
+      ->type_name("PATH=VALUE");
+  run->add_flag("--json", json, "print the result as protobuf JSON (proto field names)");
+  run->add_flag("--print-spec", print_spec, "print the canonical spec (all defaults filled) and exit");
+  run->add_flag("--quiet", quiet, "no progress bar");
+
+  auto* list = app.add_subcommand("presets", "list the shipped presets");
+  bool list_json = false;
+  list->add_flag("--json", list_json, "print as JSON: name -> spec");
+
+  app.add_subcommand("version", "print the core version");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+
+  try {
+    if (app.got_subcommand("version")) {
+      std::printf("snowpile %s\n", SNOWPILE_CORE_VERSION);
+      return kExitOk;
+    }
+    if (app.got_subcommand("presets")) {
+      const auto& table = snowpile::jobs::presets();
+      if (list_json) {
+        std::printf("{");
+        bool first = true;
+        for (const auto& [name, text] : table) {
+          std::printf("%s\n  \"%s\": %s", first ? "" : ",", name.c_str(), text.c_str());
+          first = false;
+        }
+        std::printf("\n}\n");
+      } else {
+        for (const auto& [name, text] : table) {
+          const auto spec = snowpile::jobs::parse_spec_json(text);
+          std::printf("%-18s %s\n", name.c_str(), spec.name().c_str());
+        }
+      }
+      return kExitOk;
+    }
+    return run_command(kind, spec_file, preset, sets, json, print_spec, quiet);
+  } catch (const SpecError& e) {
+    std::fprintf(stderr, "snowpile: invalid input: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const snowpile::dem::NumericalFault& e) {
+    std::fprintf(stderr, "snowpile: job failed: %s\n", e.what());
+    return kExitJobFailed;
+  } catch (const snowpile::dem::Cancelled&) {
+    std::fprintf(stderr, "snowpile: interrupted\n");
+    return kExitInterrupted;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "snowpile: job failed: %s\n", e.what());
+    return kExitJobFailed;
+  }
+}

@@ -1,0 +1,127 @@
+#include "server/jobs/run.h"
+
+#include <sstream>
+
+#include "server/dem/contact/effective.h"
+#include "server/dem/contact/restitution.h"
+#include "server/dem/materials.h"
+#include "server/jobs/spec.h"
+
+namespace snowpile::jobs {
+
+v1::InteractionReport interaction_report(const std::string& a, const std::string& b,
+                                         const dem::contact::ContactOptions& options,
+                                         const dem::contact::PairParams& pair, double r_eff_m, double z0_m) {
+  using dem::contact::AdhesionKind;
+  v1::InteractionReport r;
+  r.set_material_a(a);
+  r.set_material_b(b);
+  r.set_effective_youngs_modulus_pa(pair.e_eff_pa);
+  r.set_effective_radius_m(r_eff_m);
+  r.set_work_of_adhesion_j_m2(pair.work_of_adhesion_j_m2);
+  r.set_pulloff_force_n(dem::contact::pulloff_force_n(options, pair, r_eff_m));
+  r.set_restitution(options.restitution == dem::contact::RestitutionKind::kConstant
+                        ? pair.restitution
+                        : dem::contact::HigaRestitution::quasi_elastic(r_eff_m));
+  const double tabor =
+      pair.work_of_adhesion_j_m2 > 0.0 ? dem::contact::tabor_number(r_eff_m, pair.work_of_adhesion_j_m2, pair.e_eff_pa, z0_m) : 0.0;
+  r.set_tabor_number(tabor);
+  switch (options.adhesion) {
+    case AdhesionKind::kNone: r.set_adhesion_model("none"); break;
+    case AdhesionKind::kJkr: r.set_adhesion_model("jkr"); break;
+    case AdhesionKind::kDmt: r.set_adhesion_model("dmt"); break;
+  }
+  std::ostringstream w;
+  if (options.adhesion == AdhesionKind::kJkr && pair.work_of_adhesion_j_m2 > 0.0 && tabor < 5.0) {
+    w << a << "-" << b << ": Tabor number " << tabor << " is below 5, outside the JKR regime (eq. 2.11)";
+  } else if (options.adhesion == AdhesionKind::kDmt && tabor > 0.1) {
+    w << a << "-" << b << ": Tabor number " << tabor << " is above 0.1, outside the DMT regime (eq. 2.11)";
+  }
+  r.set_warning(w.str());
+  return r;
+}
+
+namespace {
+
+void fill_stats(v1::RunStats& out, const dem::SimulationStats& s, double wall_time_s, const TimeStepPlan& plan,
+                double modulus_scale, uint32_t threads) {
+  out.set_simulated_time_s(s.simulated_time_s);
+  out.set_steps(s.steps);
+  out.set_wall_time_s(wall_time_s);
+  out.set_particle_steps_per_s(wall_time_s > 0.0 ? static_cast<double>(s.particle_steps) / wall_time_s : 0.0);
+  out.set_max_overlap_ratio(s.max_overlap_ratio);
+  out.set_time_step_s(plan.time_step_s);
+  out.set_rayleigh_time_step_s(plan.rayleigh_time_step_s);
+  out.set_hertz_contact_time_s(plan.hertz_contact_time_s);
+  out.set_youngs_modulus_scale(modulus_scale);
+  out.set_threads(threads);
+  out.set_core_version(SNOWPILE_CORE_VERSION);
+}
+
+void add_report(v1::JobResult& result, const std::string& a, const std::string& b,
+                const dem::contact::ContactOptions& options, const dem::MaterialProps& ma, const dem::MaterialProps& mb,
+                const dem::PairInput& in, double r_eff, double z0) {
+  dem::InteractionTable table({ma, mb});
+  table.set(0, 1, in);
+  auto* r = result.mutable_stats()->add_interactions();
+  *r = interaction_report(a, b, options, table.pair(0, 1), r_eff, z0);
+  if (!r->warning().empty()) result.add_warnings(r->warning());
+}
+
+}  // namespace
+
+v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control) {
+  v1::JobResult result;
+  if (spec.has_impact()) {
+    TimeStepPlan plan;
+    const auto scene = to_impact_scene(spec, &plan);
+    const auto& t = spec.impact();
+    const auto o = dem::run_impact(scene, control);
+    auto* r = result.mutable_impact();
+    r->set_normal_restitution(o.normal_restitution);
+    r->set_tangential_restitution(o.tangential_restitution);
+    r->set_rebound_angular_speed_rad_s(o.rebound_angular_speed_rad_s);
+    r->set_contact_duration_s(o.contact_duration_s);
+    r->set_max_overlap_m(o.max_overlap_m);
+    r->set_stuck(o.stuck);
+    r->set_normal_impulse_n_s(o.normal_impulse_n_s);
+    r->set_tangential_impulse_n_s(o.tangential_impulse_n_s);
+    r->set_energy_lost_j(o.energy_lost_j);
+    fill_stats(*result.mutable_stats(), o.stats, o.wall_time_s, plan, t.numerics().youngs_modulus_scale(),
+               t.numerics().threads());
+    const double r_eff = scene.target_is_sphere ? dem::contact::effective_radius(scene.radius_m, scene.target_radius_m)
+                                                : scene.radius_m;
+    add_report(result, t.particle_material().name(),
+               scene.target_is_sphere ? t.particle_material().name() : t.wall_material().name(), scene.sim.contact,
+               scene.particle, scene.target_is_sphere ? scene.particle : scene.wall, scene.pair, r_eff,
+               t.contact().tabor_separation_m());
+  } else if (spec.has_pulloff()) {
+    TimeStepPlan plan;
+    const auto scene = to_pulloff_scene(spec, &plan);
+    const auto& t = spec.pulloff();
+    const auto o = dem::run_pulloff(scene, control);
+    auto* r = result.mutable_pulloff();
+    r->set_max_tensile_force_n(o.max_tensile_force_n);
+    r->set_detachment_overlap_m(o.detachment_overlap_m);
+    r->set_force_at_first_touch_n(o.force_at_first_touch_n);
+    r->set_theory_pulloff_force_n(o.theory_pulloff_force_n);
+    r->set_theory_detachment_overlap_m(o.theory_detachment_overlap_m);
+    for (const auto& [overlap, force] : o.curve) {
+      auto* p = r->add_curve();
+      p->set_overlap_m(overlap);
+      p->set_force_n(force);
+    }
+    fill_stats(*result.mutable_stats(), o.stats, o.wall_time_s, plan, t.numerics().youngs_modulus_scale(),
+               t.numerics().threads());
+    const double r_eff = scene.target_is_sphere ? 0.5 * scene.radius_m : scene.radius_m;
+    add_report(result, t.particle_material().name(),
+               scene.target_is_sphere ? t.particle_material().name() : t.wall_material().name(), scene.sim.contact,
+               scene.particle, scene.target_is_sphere ? scene.particle : scene.wall, scene.pair, r_eff,
+               t.contact().tabor_separation_m());
+  } else {
+    throw SpecError("kind", "job spec names no job kind");
+  }
+  return result;
+}
+
+}  // namespace snowpile::jobs

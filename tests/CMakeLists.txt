@@ -1,0 +1,17 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable per folder; each test gets its folder's label.
+function(snowpile_test_suite name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE snowpile_jobs GTest::gtest_main)
+  # One thread per test: ctest runs two at once on the 2-core CI machine.
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} ENVIRONMENT OMP_NUM_THREADS=1 DISCOVERY_TIMEOUT 60)
+endfunction()
+
+file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+snowpile_test_suite(unit_tests unit ${unit_sources})
+file(GLOB validation_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*_test.cpp)
+snowpile_test_suite(validation_tests validation ${validation_sources})
+
+add_subdirectory(e2e)

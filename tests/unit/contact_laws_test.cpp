@@ -1,0 +1,173 @@
+// Contact laws called with plain numbers. Reference values come from the
+// closed-form theory (Johnson 1985; Johnson, Kendall and Roberts 1971), the
+// thesis's tables, or an independent root finder in this file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "server/dem/contact/damping.h"
+#include "server/dem/contact/effective.h"
+#include "server/dem/contact/hertz_normal.h"
+#include "server/dem/contact/jkr_adhesion.h"
+#include "server/dem/contact/mindlin_tangential.h"
+#include "server/dem/contact/pair_model.h"
+#include "server/dem/contact/restitution.h"
+#include "server/dem/contact/rolling.h"
+#include "server/dem/forces/drag.h"
+#include "server/dem/timestep.h"
+
+using namespace snowpile::dem;
+using namespace snowpile::dem::contact;
+
+namespace {
+constexpr double kE = 9.7e9, kNu = 0.31;
+const double kEeffIce = effective_youngs_modulus(kE, kNu, kE, kNu);
+
+// Bisection on eq. 2.16 for the stable branch (a above the end-point radius).
+double jkr_radius_by_bisection(const JkrAdhesion::Params& p, double overlap_m) {
+  const double a_end = std::cbrt(kPi * p.work_of_adhesion_j_m2 * p.r_eff_m * p.r_eff_m / (8.0 * p.e_eff_pa));
+  double lo = a_end, hi = 1.0e-2;
+  for (int i = 0; i < 300; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (JkrAdhesion::overlap_m(p, mid) < overlap_m ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+}  // namespace
+
+TEST(Effective, WallRadiusIsParticleRadius) {
+  EXPECT_DOUBLE_EQ(effective_radius(3e-4, std::numeric_limits<double>::infinity()), 3e-4);
+  EXPECT_DOUBLE_EQ(effective_radius(3e-4, 3e-4), 1.5e-4);
+  // Eq. 2.13 for two ice spheres: E/(2(1-nu^2)).
+  EXPECT_NEAR(kEeffIce, kE / (2.0 * (1.0 - kNu * kNu)), 1e-6 * kE);
+}
+
+TEST(Hertz, StiffnessIsDerivativeOfForce) {
+  const double r = 1.5e-4, d = 2e-7, h = 1e-12;
+  const double numeric = (HertzNormal::force_n(kEeffIce, r, d + h) - HertzNormal::force_n(kEeffIce, r, d - h)) / (2 * h);
+  EXPECT_NEAR(HertzNormal::stiffness_n_m(kEeffIce, r, d), numeric, 1e-6 * numeric);
+  EXPECT_EQ(HertzNormal::force_n(kEeffIce, r, -1e-9), 0.0);
+}
+
+TEST(Damping, BetaFromRestitution) {
+  EXPECT_EQ(Damping::beta(1.0), 0.0);
+  // Eq. 2.6 by hand for e = 0.5: ln 0.5 = -0.693147; sqrt(0.480453 + 9.869604) = 3.217152.
+  EXPECT_NEAR(Damping::beta(0.5), 0.693147 / 3.217152, 1e-6);
+}
+
+TEST(Jkr, ClosedFormRadiusMatchesRootFinder) {
+  const JkrAdhesion::Params p{kEeffIce, 1.5e-4, 0.218};
+  const double unit = JkrAdhesion::overlap_unit_m(p);
+  for (double d : {-0.47, -0.4, -0.2271, -0.1, 0.0, 0.05, 0.5, 1.0, 3.0, 10.0, 100.0, 1e3}) {
+    const auto a = JkrAdhesion::contact_radius_m(p, d * unit);
+    ASSERT_TRUE(a.has_value()) << d;
+    const double ref = jkr_radius_by_bisection(p, d * unit);
+    EXPECT_NEAR(*a, ref, 1e-9 * ref) << "overlap " << d << " units";
+  }
+  EXPECT_FALSE(JkrAdhesion::contact_radius_m(p, -0.48 * unit).has_value());
+}
+
+TEST(Jkr, SpecialPointsOfTheForceCurve) {
+  const JkrAdhesion::Params p{kEeffIce, 1.5e-4, 0.218};
+  const double fc = 1.5 * kPi * 0.218 * 1.5e-4;  // eq. 2.14
+  EXPECT_NEAR(JkrAdhesion::pulloff_force_n(p), fc, 1e-12 * fc);
+  // Point C of fig. 2.4: -8/9 F_c at zero overlap.
+  EXPECT_NEAR(JkrAdhesion::force_n(p, *JkrAdhesion::contact_radius_m(p, 0.0)), -8.0 / 9.0 * fc, 1e-9 * fc);
+  // Point E: the largest tension, -F_c.
+  const double d_e = JkrAdhesion::detachment_overlap_m(p, JkrDetachRule::kMaxTension);
+  EXPECT_NEAR(JkrAdhesion::force_n(p, *JkrAdhesion::contact_radius_m(p, d_e)), -fc, 1e-6 * fc);
+  // Point F: -5/9 F_c at the end point, delta_c = -(3/4)(pi^2 Γ^2 R / E^2)^(1/3).
+  const double d_f = JkrAdhesion::detachment_overlap_m(p, JkrDetachRule::kEndPoint);
+  const double d_f_theory = -0.75 * std::cbrt(kPi * kPi * 0.218 * 0.218 * 1.5e-4 / (kEeffIce * kEeffIce));
+  EXPECT_NEAR(d_f, d_f_theory, 1e-9 * std::abs(d_f_theory));
+  EXPECT_NEAR(JkrAdhesion::force_n(p, *JkrAdhesion::contact_radius_m(p, d_f * (1 - 1e-12))), -5.0 / 9.0 * fc,
+              2e-3 * fc);
+}
+
+TEST(Jkr, TaborNumberOfIceIsInTheJkrRegime) {
+  // The thesis (section 2.4.1) says every interaction has lambda > 5.
+  EXPECT_GT(tabor_number(1.125e-4, 0.218, kEeffIce, 0.4e-9), 5.0);
+  const double lambda = tabor_number(1.0, 1.0, 1.0, 1.0);
+  EXPECT_DOUBLE_EQ(lambda, 1.0);
+}
+
+TEST(Higa, ThesisValuesOfSection4) {
+  // Section 4.2: e = 0.6 particle-wall and 0.548 particle-particle for 300 um.
+  EXPECT_NEAR(HigaRestitution::quasi_elastic(300e-6), 0.600, 2e-3);
+  EXPECT_NEAR(HigaRestitution::quasi_elastic(150e-6), 0.548, 2e-3);
+  // Eq. 3.3 against Higa's measured critical speeds (table 3.5), within the fit's scatter.
+  EXPECT_NEAR(HigaRestitution::critical_speed_m_s(0.0014), 1.24, 0.05 * 1.24);
+  EXPECT_NEAR(HigaRestitution::critical_speed_m_s(0.004), 0.702, 0.05 * 0.702);
+  // Eq. 3.1: restitution falls above the critical speed.
+  const double vc = HigaRestitution::critical_speed_m_s(300e-6);
+  EXPECT_EQ(HigaRestitution::at_speed(300e-6, 0.5 * vc), HigaRestitution::quasi_elastic(300e-6));
+  EXPECT_NEAR(HigaRestitution::at_speed(300e-6, 10.0 * vc), HigaRestitution::quasi_elastic(300e-6) * 0.1, 1e-12);
+}
+
+TEST(Mindlin, SticksBelowAndSlidesAtTheCoulombLimit) {
+  Vec3 spring = Vec3::Zero();
+  const Vec3 n = Vec3::UnitZ();
+  const Vec3 vt(1e-3, 0, 0);
+  const double k = 1e4, dt = 1e-6;
+  Vec3 f = MindlinTangential::force(spring, n, vt, vt, dt, k, 0.0, 1.0);
+  EXPECT_NEAR(f.x(), -k * 1e-9, 1e-15);
+  spring = Vec3(1e-3, 0, 0);
+  f = MindlinTangential::force(spring, n, vt, vt, dt, k, 0.0, 1.0);
+  EXPECT_NEAR(f.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(spring.x(), 1.0 / k, 1e-15);  // spring reset to the yield length
+  // The spring is turned into a new tangent plane at its old length.
+  spring = Vec3(0, 0, 1e-6) + Vec3(1e-6, 0, 0);
+  const double len = spring.norm();
+  MindlinTangential::force(spring, n, Vec3::Zero(), Vec3::Zero(), dt, k, 0.0, 1e9);
+  EXPECT_NEAR(spring.norm(), len, 1e-18);
+  EXPECT_EQ(spring.z(), 0.0);
+}
+
+TEST(Rolling, CdtTorqueNeverReversesRollingInOneStep) {
+  EXPECT_DOUBLE_EQ(RollingCdt::moment_per_lever_n(0.1, 2.0, 1.0), 0.2);
+  EXPECT_DOUBLE_EQ(RollingCdt::moment_per_lever_n(0.1, 2.0, 0.05), 0.05);
+}
+
+TEST(Rolling, EpsdSpringYieldsAtMuRRN) {
+  Vec3 spring = Vec3::Zero();
+  const Vec3 n = Vec3::UnitZ();
+  const Vec3 w(0, 10.0, 0);
+  const double kr = RollingEpsd::stiffness_n_m_rad(1e4, 0.1, 1e-4);
+  EXPECT_DOUBLE_EQ(kr, 2.25 * 1e4 * 0.01 * 1e-8);
+  Vec3 m;
+  for (int i = 0; i < 100000; ++i) m = RollingEpsd::moment(spring, n, w, 1e-6, kr, 1e-12, 0.3, 1e-6);
+  EXPECT_NEAR(m.norm(), 1e-6, 1e-18);
+  EXPECT_LT(m.y(), 0.0);
+}
+
+TEST(PairModel, JkrFormsOnTouchOnly) {
+  ContactOptions options;
+  options.restitution = RestitutionKind::kConstant;
+  PairParams pair{kEeffIce, effective_shear_modulus(kE, kNu, kE, kNu), 0.218, 0.1, 0.1, 1.0};
+  ContactState state;
+  ContactInput in{Vec3::UnitZ(), -1e-9, 1.5e-4, 1e-7, 3e-4, 3e-4, Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 1e-15, 1e10, 1e-8};
+  EXPECT_FALSE(evaluate_contact(options, pair, in, state).in_contact);  // approaching, not yet touching
+  in.overlap_m = 1e-10;
+  auto out = evaluate_contact(options, pair, in, state);
+  ASSERT_TRUE(out.in_contact);
+  EXPECT_LT(out.normal_force_n, 0.0);  // the snap-in pull
+  in.overlap_m = -1e-9;  // now attached: stays in contact in negative overlap
+  EXPECT_TRUE(evaluate_contact(options, pair, in, state).in_contact);
+  in.overlap_m = -1e-6;  // far past the end point
+  EXPECT_FALSE(evaluate_contact(options, pair, in, state).in_contact);
+  EXPECT_EQ(state.active, 0);
+}
+
+TEST(Drag, StokesLimitAndCoefficient) {
+  DragParams p;
+  const double r = 225e-6, v = 1e-4;
+  const Vec3 f = Drag::force(p, Vec3(0, 0, -v), r);
+  EXPECT_NEAR(f.z(), 6.0 * kPi * p.air_viscosity_pa_s * r * v, 1e-9 * f.z());
+  EXPECT_DOUBLE_EQ(Drag::coefficient(2000.0), 0.44);
+  EXPECT_NEAR(Drag::coefficient(100.0), 0.24 * (1.0 + 0.15 * std::pow(100.0, 0.687)), 1e-12);
+}
+
+TEST(TimeStep, RayleighStepOfTheSmallestThesisSphere) {
+  // Issue 2: R = 225 um ice gives 3.80e-7 s within 0.5%.
+  EXPECT_NEAR(rayleigh_time_step_s(225e-6, 920.0, 9.7e9, 0.31), 3.80e-7, 0.005 * 3.80e-7);
+}

@@ -1,0 +1,94 @@
+// The spec boundary: defaults, ranges, field paths and their errors.
+#include <gtest/gtest.h>
+
+#include "server/jobs/field_path.h"
+#include "server/jobs/presets.h"
+#include "server/jobs/spec.h"
+
+using namespace snowpile;
+using snowpile::jobs::SpecError;
+
+namespace {
+std::string refusal_field(const std::string& json, const std::vector<std::pair<std::string, std::string>>& sets = {}) {
+  try {
+    auto spec = jobs::parse_spec_json(json);
+    for (const auto& [path, value] : sets) {
+      const auto err = jobs::set_field(spec, path, value);
+      if (!err.empty()) throw SpecError(path, err);
+    }
+    jobs::canonicalize(spec);
+  } catch (const SpecError& e) {
+    return e.field() + " | " + e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Spec, EmptyImpactGetsThesisDefaults) {
+  const auto spec = jobs::canonicalize(jobs::parse_spec_json(R"({"impact": {}})"));
+  EXPECT_DOUBLE_EQ(spec.impact().radius_m(), 300e-6);
+  EXPECT_DOUBLE_EQ(spec.impact().work_of_adhesion_j_m2(), 0.117);  // ice-ASA
+  EXPECT_DOUBLE_EQ(spec.impact().particle_material().youngs_modulus_pa(), 9.7e9);
+  EXPECT_DOUBLE_EQ(spec.impact().wall_material().youngs_modulus_pa(), 2.0e9);
+  EXPECT_EQ(spec.impact().contact().restitution(), v1::RESTITUTION_HIGA);
+  EXPECT_DOUBLE_EQ(spec.impact().numerics().time_step_fraction(), 0.2);
+}
+
+TEST(Spec, AgainstASphereTheIceIceAdhesionApplies) {
+  const auto spec = jobs::canonicalize(jobs::parse_spec_json(R"({"impact": {"target": "TARGET_SPHERE"}})"));
+  EXPECT_DOUBLE_EQ(spec.impact().work_of_adhesion_j_m2(), 0.218);
+}
+
+TEST(Spec, UnknownFieldIsNamed) {
+  const auto r = refusal_field(R"({"impact": {"nosuch": 1}})");
+  EXPECT_NE(r.find("nosuch"), std::string::npos) << r;
+}
+
+TEST(Spec, OutOfRangeNamesFieldValueAndRange) {
+  const auto r = refusal_field(R"({"impact": {"radius_m": -0.001}})");
+  EXPECT_EQ(r.substr(0, r.find(" |")), "impact.radius_m");
+  EXPECT_NE(r.find("-0.001"), std::string::npos) << r;
+  EXPECT_NE(r.find("(1e-06, 0.05] m"), std::string::npos) << r;
+  EXPECT_EQ(refusal_field(R"({"impact": {"particle_material": {"poisson_ratio": 0.5}}})").substr(0, 41),
+            "impact.particle_material.poisson_ratio | ");
+  EXPECT_EQ(refusal_field(R"({"pulloff": {"work_of_adhesion_j_m2": -1}})").substr(0, 30), "pulloff.work_of_adhesion_j_m2 ");
+  EXPECT_EQ(refusal_field(R"({"impact": {"work_of_adhesion_j_m2": "NaN"}})").substr(0, 29), "impact.work_of_adhesion_j_m2 ");
+}
+
+TEST(Spec, UnstableStepIsRefusedBeforeItRuns) {
+  // Issue 2: 100% of the Rayleigh step for 225 um spheres at the 30 mm fall speed
+  // leaves fewer than 10 steps per Hertz contact.
+  const auto r = refusal_field(
+      R"({"impact": {"radius_m": 225e-6, "target": "TARGET_SPHERE", "normal_speed_m_s": 0.767,
+                     "numerics": {"time_step_fraction": 1.0}}})");
+  EXPECT_EQ(r.substr(0, r.find(" |")), "impact.numerics.time_step_fraction") << r;
+  EXPECT_NE(r.find("steps in a Hertz contact"), std::string::npos) << r;
+  EXPECT_EQ(refusal_field(R"({"impact": {"radius_m": 225e-6, "target": "TARGET_SPHERE",
+                                         "normal_speed_m_s": 0.767}})"),
+            "");
+}
+
+TEST(FieldPath, SetsNumbersEnumsAndNestedFields) {
+  v1::JobSpec spec;
+  EXPECT_EQ(jobs::set_field(spec, "impact.normal_speed_m_s", "1.5"), "");
+  EXPECT_DOUBLE_EQ(spec.impact().normal_speed_m_s(), 1.5);
+  EXPECT_EQ(jobs::set_field(spec, "impact.contact.rolling", "ROLLING_EPSD"), "");
+  EXPECT_EQ(spec.impact().contact().rolling(), v1::ROLLING_EPSD);
+  std::string value, error;
+  ASSERT_TRUE(jobs::get_field(spec, "impact.contact.rolling", value, error));
+  EXPECT_EQ(value, "ROLLING_EPSD");
+}
+
+TEST(FieldPath, ErrorsNameThePath) {
+  v1::JobSpec spec;
+  EXPECT_NE(jobs::set_field(spec, "impact.nosuch", "1").find("has no field 'nosuch'"), std::string::npos);
+  EXPECT_NE(jobs::set_field(spec, "impact.radius_m", "abc").find("not a number"), std::string::npos);
+  EXPECT_NE(jobs::set_field(spec, "impact.contact.rolling", "SIDEWAYS").find("ROLLING_CDT"), std::string::npos);
+}
+
+TEST(Presets, EveryShippedPresetIsValid) {
+  ASSERT_FALSE(jobs::presets().empty());
+  for (const auto& [name, text] : jobs::presets()) {
+    EXPECT_NO_THROW(jobs::canonicalize(jobs::parse_spec_json(text))) << name;
+  }
+}

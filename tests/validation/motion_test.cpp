@@ -1,0 +1,191 @@
+// Free motion against closed-form results: terminal speed under drag, rolling
+// deceleration, a torque-free spinning clump, long-run energy bounds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "server/dem/contact/jkr_adhesion.h"
+#include "server/dem/simulation.h"
+#include "server/dem/timestep.h"
+
+using namespace snowpile::dem;
+
+namespace {
+const MaterialProps kIce{"ice", 9.7e9, 0.31, 920.0};
+const MaterialProps kAsa{"asa", 2.0e9, 0.35, 1070.0};
+
+// Terminal speed from m g = 0.5 rho C_D(Re) pi R^2 v^2 with eq. 2.23 written out
+// here again, solved by bisection.
+double terminal_speed(double r, double density) {
+  const double rho_air = 1.351, mu_air = 16.55e-6, g = 9.81;
+  const double weight = density * 4.0 / 3.0 * kPi * r * r * r * g;
+  auto drag = [&](double v) {
+    const double re = rho_air * v * 2.0 * r / mu_air;
+    const double cd = re <= 0.5 ? 24.0 / re : re < 1000.0 ? 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687)) : 0.44;
+    return 0.5 * rho_air * cd * kPi * r * r * v * v;
+  };
+  double lo = 0.0, hi = 100.0;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (drag(mid) < weight ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+}  // namespace
+
+TEST(Drag, TerminalSpeedOfEachThesisSize) {
+  for (double r : {225e-6, 300e-6, 350e-6, 367e-6, 415e-6}) {  // table 3.1
+    SimulationConfig c;
+    c.drag_enabled = true;
+    c.time_step_s = 2e-5;
+    c.energy_check_interval_steps = 0;  // drag takes energy out; nothing to check
+    Simulation sim(c, InteractionTable({kIce}));
+    sim.add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0);
+    const double v_t = terminal_speed(r, 920.0);
+    // Approach to terminal speed is exponential with time scale ~ v_t/g; run 15 of them.
+    const int steps = static_cast<int>(15.0 * v_t / 9.81 / c.time_step_s);
+    for (int i = 0; i < steps; ++i) sim.step();
+    EXPECT_NEAR(-sim.bodies().vel[0].z(), v_t, 0.01 * v_t) << "R = " << r;
+  }
+}
+
+namespace {
+// A sphere rolling without slip on a flat wall: returns the deceleration fitted
+// over the middle of its roll.
+double rolling_deceleration(contact::RollingKind model, double work_of_adhesion, contact::FrictionCapKind cap,
+                            double v0, double& equilibrium_normal_force) {
+  SimulationConfig c;
+  c.contact.adhesion = work_of_adhesion > 0.0 ? contact::AdhesionKind::kJkr : contact::AdhesionKind::kNone;
+  c.contact.rolling = model;
+  c.contact.friction_cap = cap;
+  c.contact.restitution = contact::RestitutionKind::kConstant;
+  const double r = 300e-6;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, 9.7e9, 0.31);
+  InteractionTable table({kIce, kAsa});
+  table.set(0, 1, {work_of_adhesion, 0.5, 0.1, 0.3});
+  Simulation sim(c, table);
+  sim.add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 1});
+  sim.add_sphere(Vec3(0, 0, r), Vec3::Zero(), r, 0);
+  // Settle on the wall first.
+  for (int i = 0; i < 40000; ++i) sim.step();
+  equilibrium_normal_force = sim.bodies().mass[0] * 9.81;
+  sim.set_velocity(0, Vec3(v0, 0, 0));
+  sim.set_angular_velocity(0, Vec3(0, v0 / r, 0));
+  // Sample v(t) until it has slowed to a third of v0; fit a line over the middle.
+  std::vector<std::pair<double, double>> samples;
+  const double t0 = sim.time_s();
+  while (sim.bodies().vel[0].x() > v0 / 3.0 && sim.time_s() - t0 < 2.0) {
+    sim.step();
+    if (sim.bodies().vel[0].x() < 0.9 * v0) samples.emplace_back(sim.time_s(), sim.bodies().vel[0].x());
+  }
+  double st = 0, sv = 0, stt = 0, stv = 0;
+  for (auto [t, v] : samples) {
+    st += t;
+    sv += v;
+    stt += t * t;
+    stv += t * v;
+  }
+  const double n = static_cast<double>(samples.size());
+  return -(n * stv - st * sv) / (n * stt - st * st);
+}
+}  // namespace
+
+TEST(Rolling, EachModelDeceleratesAtItsAnalyticRate) {
+  // Rolling without slip under a constant resisting moment mu_r N R:
+  // a = mu_r N / (m (1 + 2/5)) = (5/7) mu_r N / m.
+  double n_eq = 0.0;
+  for (auto model : {contact::RollingKind::kCdt, contact::RollingKind::kEpsd}) {
+    const double a = rolling_deceleration(model, 0.0, contact::FrictionCapKind::kRepulsivePart, 0.01, n_eq);
+    const double expected = 5.0 / 7.0 * 0.1 * 9.81;
+    EXPECT_NEAR(a, expected, 0.02 * expected) << static_cast<int>(model);
+  }
+  // Eq. 2.20: the adhesive CDT caps at |F_n + 2 F_c| with F_n = m g at rest.
+  const double w = 0.117, r = 300e-6;
+  const double fc = 1.5 * kPi * w * r;
+  const double a = rolling_deceleration(contact::RollingKind::kCdtAdhesive, w, contact::FrictionCapKind::kRepulsivePart,
+                                        0.5, n_eq);
+  const double m = 920.0 * 4.0 / 3.0 * kPi * r * r * r;
+  const double expected = 5.0 / 7.0 * 0.1 * (n_eq + 2.0 * fc) / m;
+  EXPECT_NEAR(a, expected, 0.02 * expected);
+}
+
+TEST(Clump, TorqueFreeSpinConservesAngularMomentumAndEnergy) {
+  SimulationConfig c;
+  c.gravity_m_s2 = Vec3::Zero();
+  c.time_step_s = 1e-6;
+  Simulation sim(c, InteractionTable({kIce}));
+  const auto members = three_sphere_clump(300e-6);
+  sim.add_clump(Vec3::Zero(), Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())), Vec3::Zero(), members, 0);
+  // Spin mostly about the intermediate-free direction mix: a tumbling motion.
+  sim.set_angular_velocity(0, Vec3(300.0, 50.0, 120.0));
+  const Vec3 l0 = sim.bodies().ang_mom[0];
+  const double e0 = sim.kinetic_energy_j();
+  for (int i = 0; i < 100000; ++i) sim.step();
+  EXPECT_LT((sim.bodies().ang_mom[0] - l0).norm() / l0.norm(), 1e-6);
+  EXPECT_LT(std::abs(sim.kinetic_energy_j() - e0) / e0, 1e-6);
+  // And it really tumbles: the angular velocity direction moved.
+  EXPECT_GT((sim.bodies().omega[0].normalized() - Vec3(300, 50, 120).normalized()).norm(), 1e-3);
+}
+
+TEST(HardCases, NearlyElasticBouncingHasBoundedEnergyOverAMillionSteps) {
+  SimulationConfig c;
+  c.contact.adhesion = contact::AdhesionKind::kNone;
+  c.contact.restitution = contact::RestitutionKind::kConstant;
+  const double r = 300e-6;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, 9.7e9, 0.31);
+  c.energy_check_interval_steps = 100;  // the engine's own health check runs too
+  InteractionTable table({kIce, kAsa});
+  table.set(0, 1, {0.0, 0.1, 0.0, 0.99});
+  Simulation sim(c, table);
+  sim.add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 1});
+  sim.add_sphere(Vec3(0, 0, r + 2e-4), Vec3::Zero(), r, 0);
+  const double e0 = sim.mechanical_energy_j();
+  double e_max = -1e300;
+  for (int i = 0; i < 1000000; ++i) {
+    sim.step();
+    if (i % 1000 == 0) e_max = std::max(e_max, sim.mechanical_energy_j());
+  }
+  const double e_end = sim.mechanical_energy_j();
+  // Energy only leaves (damping); what is not kinetic or potential is in the spring.
+  EXPECT_LE(e_max, e0 * (1.0 + 1e-6) + 1e-15);
+  EXPECT_LT(e_end, e0);
+  EXPECT_GT(e_end, -1e-12);  // not lost to a numerical sink either: it still bounces
+}
+
+TEST(SynchronizedVerlet, AdhesiveSphereNudgedSidewaysStopsWhereRollingFrictionSays) {
+  // A sphere resting on an adhesive wall is nudged sideways. It must roll the
+  // distance the rolling friction allows, then stay put: no creep, no trap.
+  SimulationConfig c;
+  const double r = 300e-6, w = 0.117;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, 9.7e9, 0.31);
+  c.contact.restitution = contact::RestitutionKind::kHiga;
+  InteractionTable table({kIce, kAsa});
+  table.set(0, 1, {w, 0.1, 0.1, 1.0});
+  Simulation sim(c, table);
+  sim.add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 1});
+  sim.add_sphere(Vec3(0, 0, r), Vec3::Zero(), r, 0);
+  for (int i = 0; i < 60000; ++i) sim.step();
+  ASSERT_LT(sim.bodies().vel[0].norm(), 1e-5);
+  // Rolling cap: the repulsive JKR part at equilibrium, 4 E* a^3/(3R) with a from F = m g.
+  const auto& pair = sim.interactions().pair(0, 1);
+  const contact::JkrAdhesion::Params p{pair.e_eff_pa, r, w};
+  const double m = sim.bodies().mass[0];
+  double lo = contact::JkrAdhesion::contact_radius_m(p, 0.0).value(), hi = 10 * lo;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (contact::JkrAdhesion::force_n(p, mid) < m * 9.81 ? lo : hi) = mid;
+  }
+  const double n_rep = contact::JkrAdhesion::repulsive_force_n(p, lo);
+  const double decel = 5.0 / 7.0 * 0.1 * n_rep / m;
+  const double v0 = 0.05;
+  const double x0 = sim.bodies().pos[0].x();
+  sim.set_velocity(0, Vec3(v0, 0, 0));
+  sim.set_angular_velocity(0, Vec3(0, v0 / r, 0));
+  const double t_stop = v0 / decel;
+  while (sim.time_s() < 60000 * c.time_step_s + 3.0 * t_stop) sim.step();
+  const double rolled = sim.bodies().pos[0].x() - x0;
+  EXPECT_NEAR(rolled, v0 * v0 / (2.0 * decel), 0.05 * v0 * v0 / (2.0 * decel));
+  const double x_rest = sim.bodies().pos[0].x();
+  for (int i = 0; i < 100000; ++i) sim.step();
+  EXPECT_LT(std::abs(sim.bodies().pos[0].x() - x_rest), 1e-3 * rolled) << "creeps after stopping";
+}
