@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -13,6 +14,8 @@
 #include <google/protobuf/descriptor.h>
 
 #include "client/progress_bar.h"
+#include "server/dem/io/particles_io.h"
+#include "server/dem/metrics/pile.h"
 #include "server/dem/simulation.h"
 #include "server/jobs/field_path.h"
 #include "server/jobs/presets.h"
@@ -85,7 +88,8 @@ void print_human(const snowpile::v1::JobSpec& spec, const snowpile::v1::JobResul
 }
 
 int run_command(const std::string& kind, const std::string& spec_file, const std::string& preset,
-                const std::vector<std::string>& sets, bool json, bool print_spec, bool quiet) {
+                const std::vector<std::string>& sets, bool json, bool print_spec, bool quiet,
+                const std::string& output_dir) {
   std::string text;
   if (!spec_file.empty()) {
     text = read_file(spec_file);
@@ -120,12 +124,63 @@ int run_command(const std::string& kind, const std::string& spec_file, const std
   control.cancel = &g_cancel;
   if (!quiet && !json && isatty(STDERR_FILENO)) control.observer = &bar;
   std::signal(SIGINT, on_sigint);
-  const auto result = snowpile::jobs::run_job(canonical, control);
+  const auto result = snowpile::jobs::run_job(canonical, control, output_dir);
   bar.finish();
   if (json) {
     std::printf("%s\n", snowpile::jobs::to_json(result, true).c_str());
   } else {
     print_human(canonical, result);
+  }
+  return kExitOk;
+}
+
+int measure_command(const std::string& file, double platform_diameter_m, double density, unsigned sectors,
+                    double inner, double outer, bool json) {
+  if (!(platform_diameter_m > 0.0)) throw SpecError("--platform-diameter-m", "--platform-diameter-m must be > 0");
+  if (!(inner >= 0.0 && inner < outer && outer <= 1.0)) {
+    throw SpecError("--inner-fraction", "need 0 <= --inner-fraction < --outer-fraction <= 1");
+  }
+  std::vector<snowpile::dem::PileSphere> all;
+  try {
+    all = snowpile::dem::read_particles(file);
+  } catch (const std::runtime_error& e) {
+    throw SpecError("file", e.what());
+  }
+  snowpile::dem::PileMeasureParams params;
+  params.platform_radius_m = 0.5 * platform_diameter_m;
+  params.sectors = sectors;
+  params.inner_fraction = inner;
+  params.outer_fraction = outer;
+  const auto pile = snowpile::dem::spheres_on_platform(all, params.platform_radius_m);
+  const auto angle = snowpile::dem::angle_of_repose(pile, params);
+  const auto rho = snowpile::dem::bulk_density(pile, density, params);
+  snowpile::v1::ReposeResult r;
+  r.set_angle_of_repose_deg(angle.mean_deg);
+  r.set_angle_of_repose_std_deg(angle.std_deg);
+  for (double a : angle.sector_deg) r.add_sector_angles_deg(a);
+  double mass = 0.0;
+  for (const auto& s : pile) mass += density * 4.0 / 3.0 * snowpile::dem::kPi * std::pow(s.radius_m, 3);
+  r.set_pile_mass_kg(mass);
+  r.set_pile_particle_count(pile.size());
+  r.set_pile_height_m(snowpile::dem::pile_height_m(pile));
+  r.set_bulk_density_kg_m3(rho.density_kg_m3);
+  for (int k = 0; k < 3; ++k) r.add_density_cube_center_m(rho.cube_center_m[k]);
+  r.set_density_cube_side_m(rho.cube_side_m);
+  for (const auto& [radius, height] : snowpile::dem::surface_profile(pile, params)) {
+    auto* p = r.add_profile();
+    p->set_radius_m(radius);
+    p->set_height_m(height);
+  }
+  r.set_fit_intercept_m(angle.fit_intercept_m);
+  r.set_fit_slope(angle.fit_slope);
+  r.set_fit_inner_radius_m(angle.inner_radius_m);
+  r.set_fit_outer_radius_m(angle.outer_radius_m);
+  r.set_particles_file(file);
+  if (json) {
+    std::printf("%s\n", snowpile::jobs::to_json(r, true).c_str());
+  } else {
+    std::printf("%s: %zu of %zu spheres on the platform\n", file.c_str(), pile.size(), all.size());
+    print_message(r, "  ");
   }
   return kExitOk;
 }
@@ -138,6 +193,9 @@ int main(int argc, char** argv) {
       "Tanneru 2020, 'Snow contamination on cars'. Parameters are the fields of the\n"
       "JobSpec proto (proto/snowpile/v1/spec.proto); units are in the field names.\n\n"
       "Examples:\n"
+      "  snowpile run repose --preset quick                    a small pile in about two minutes\n"
+      "  snowpile run repose --preset thesis --output out/     the thesis pile, particles for ParaView\n"
+      "  snowpile measure out/final.vtp                        re-measure a pile from its particles\n"
       "  snowpile run impact                                   thesis defaults\n"
       "  snowpile run impact --set impact.restitution=0.6 --json\n"
       "  snowpile run pulloff --set pulloff.contact.jkr_detachment=JKR_DETACH_MAX_TENSION\n"
@@ -146,10 +204,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   auto* run = app.add_subcommand("run", "run one job in this process and print its result");
-  std::string kind, spec_file, preset;
+  std::string kind, spec_file, preset, output_dir;
   std::vector<std::string> sets;
   bool json = false, print_spec = false, quiet = false;
-  run->add_option("kind", kind, "job kind")->required()->check(CLI::IsMember({"impact", "pulloff"}));
+  run->add_option("kind", kind, "job kind")->required()->check(CLI::IsMember({"repose", "impact", "pulloff"}));
   run->add_option("--spec", spec_file, "scene file: protobuf JSON of JobSpec");
   run->add_option("--preset", preset, "a shipped preset (default: the one named like the kind)");
   run->add_option("--set", sets, "override a field: PATH=VALUE, e.g. impact.normal_speed_m_s=1.2")
@@ -157,6 +215,23 @@ int main(int argc, char** argv) {
   run->add_flag("--json", json, "print the result as protobuf JSON (proto field names)");
   run->add_flag("--print-spec", print_spec, "print the canonical spec (all defaults filled) and exit");
   run->add_flag("--quiet", quiet, "no progress bar");
+  run->add_option("--output", output_dir,
+                  "folder for particle files (repose): final.vtp, and frames.pvd when repose.frame_interval_s > 0");
+
+  auto* measure = app.add_subcommand("measure", "measure a pile in a particle file (CSV x,y,z,radius or .vtp)");
+  std::string measure_file;
+  double platform_diameter = 0.025, particle_density = 920.0;
+  unsigned sectors = 8;
+  double inner = 0.2, outer = 0.9;
+  bool measure_json = false;
+  measure->add_option("file", measure_file, "CSV (x,y,z,radius in metres, platform top centred at the origin, z up) or .vtp")
+      ->required();
+  measure->add_option("--platform-diameter-m", platform_diameter, "platform diameter (default 0.025)");
+  measure->add_option("--particle-density-kg-m3", particle_density, "for mass and bulk density (default 920, ice)");
+  measure->add_option("--sectors", sectors, "azimuthal sectors (default 8)");
+  measure->add_option("--inner-fraction", inner, "fit window start, fraction of the pile radius (default 0.2)");
+  measure->add_option("--outer-fraction", outer, "fit window end (default 0.9)");
+  measure->add_flag("--json", measure_json, "print the ReposeResult fields as JSON");
 
   auto* list = app.add_subcommand("presets", "list the shipped presets");
   bool list_json = false;
@@ -194,7 +269,10 @@ int main(int argc, char** argv) {
       }
       return kExitOk;
     }
-    return run_command(kind, spec_file, preset, sets, json, print_spec, quiet);
+    if (app.got_subcommand("measure")) {
+      return measure_command(measure_file, platform_diameter, particle_density, sectors, inner, outer, measure_json);
+    }
+    return run_command(kind, spec_file, preset, sets, json, print_spec, quiet, output_dir);
   } catch (const SpecError& e) {
     std::fprintf(stderr, "snowpile: invalid input: %s\n", e.what());
     return kExitBadInput;

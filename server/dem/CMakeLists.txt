@@ -2,11 +2,16 @@
 add_library(snowpile_dem STATIC
   clump.cpp
   contact/pair_model.cpp
+  freezing/freezer.cpp
+  insertion/hopper.cpp
+  io/particles_io.cpp
+  metrics/pile.cpp
   integrate/rotation.cpp
   materials.cpp
   neighbor/verlet_list.cpp
   scenes/impact.cpp
   scenes/pulloff.cpp
+  scenes/repose.cpp
   simulation.cpp
   walls/wall.cpp
 )

@@ -64,6 +64,7 @@ uint32_t Simulation::add_sphere(const Vec3& pos_m, const Vec3& vel_m_s, double r
   bodies_.first_sphere.push_back(static_cast<uint32_t>(spheres_.size()));
   bodies_.sphere_count.push_back(1);
   bodies_.type.push_back(type);
+  bodies_.id.push_back(next_body_id_++);
   spheres_.pos.push_back(pos_m);
   spheres_.offset.push_back(Vec3::Zero());
   spheres_.radius.push_back(radius_m);
@@ -98,6 +99,7 @@ uint32_t Simulation::add_clump(const Vec3& pos_m, const Quat& orientation, const
   bodies_.first_sphere.push_back(static_cast<uint32_t>(spheres_.size()));
   bodies_.sphere_count.push_back(static_cast<uint32_t>(members.size()));
   bodies_.type.push_back(type);
+  bodies_.id.push_back(next_body_id_++);
   for (const auto& m : members) {
     const Vec3 offset = body_to_clump.conjugate() * (m.center_m - props.center_of_mass_m);
     spheres_.offset.push_back(offset);
@@ -193,6 +195,7 @@ void Simulation::compute_forces() {
     }
   }
 
+  wake_.assign(nb, 0);
   const int threads = config_.threads > 0 ? config_.threads : omp_get_max_threads();
   thread_force_.resize(threads);
   thread_torque_.resize(threads);
@@ -228,6 +231,9 @@ void Simulation::compute_forces() {
         // Quick reject: apart and not holding an attached (JKR) contact.
         if (!state.active && dist2 >= (ri + rj) * (ri + rj)) continue;
         const uint32_t bj = spheres_.body[j];
+        const bool frozen_i = bodies_.motion[bi] == Motion::kFrozen;
+        const bool frozen_j = bodies_.motion[bj] == Motion::kFrozen;
+        if (frozen_i && frozen_j) continue;  // neither moves: nothing to compute
         const double dist = std::sqrt(dist2);
         contact::ContactInput in;
         in.normal = d / dist;
@@ -254,9 +260,15 @@ void Simulation::compute_forces() {
         in.rolling_compliance = in.lever_i_m * ri_inv + in.lever_j_m * rj_inv;
         in.dt_s = dt;
         const auto& pair = interactions_.pair(spheres_.material[i], spheres_.material[j]);
+        const bool was_active = state.active;
         const auto out = contact::evaluate_contact(options, pair, in, state);
         if (!out.in_contact) continue;
         ++active;
+        if (frozen_i != frozen_j && (!was_active || in.v_rel.norm() > wake_speed_m_s_)) {
+          // A moving body hits or rubs a frozen one: it wakes next step.
+#pragma omp atomic write
+          wake_[frozen_i ? bi : bj] = 1;
+        }
         max_ratio = std::max(max_ratio, in.overlap_m / std::min(ri, rj));
         max_overlap = std::max(max_overlap, in.overlap_m);
         force[bi] += out.force_on_i;
@@ -264,6 +276,7 @@ void Simulation::compute_forces() {
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
         torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
       }
+      if (bodies_.motion[bi] == Motion::kFrozen) continue;
       for (size_t w = 0; w < nw; ++w) {
         auto& state = wall_states_[i * nw + w];
         const WallProximity prox = wall_proximity(walls_[w], pi);
@@ -329,6 +342,77 @@ void Simulation::compute_forces() {
       throw NumericalFault(FaultKind::kNonFinite, stats_.steps, static_cast<uint32_t>(b), msg.str());
     }
   }
+}
+
+double Simulation::body_energy_j(size_t b) const {
+  return 0.5 * bodies_.mass[b] * bodies_.vel[b].squaredNorm() + 0.5 * bodies_.omega[b].dot(bodies_.ang_mom[b]) -
+         bodies_.mass[b] * config_.gravity_m_s2.dot(bodies_.pos[b]);
+}
+
+void Simulation::freeze(uint32_t b) {
+  if (bodies_.motion[b] != Motion::kDynamic) return;
+  if (forces_ready_) energy_reference_j_ -= body_energy_j(b);
+  bodies_.motion[b] = Motion::kFrozen;
+  bodies_.vel[b].setZero();
+  bodies_.omega[b].setZero();
+  bodies_.ang_mom[b].setZero();
+}
+
+void Simulation::wake_flagged() {
+  for (size_t b = 0; b < wake_.size(); ++b) {
+    if (!wake_[b] || bodies_.motion[b] != Motion::kFrozen) continue;
+    bodies_.motion[b] = Motion::kDynamic;
+    energy_reference_j_ += body_energy_j(b);
+  }
+}
+
+size_t Simulation::frozen_count() const {
+  return static_cast<size_t>(std::count(bodies_.motion.begin(), bodies_.motion.end(), Motion::kFrozen));
+}
+
+void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
+  const size_t nb = bodies_.size();
+  std::vector<uint32_t> new_sphere(spheres_.size(), UINT32_MAX);
+  Bodies kept_bodies;
+  Spheres kept_spheres;
+  std::vector<contact::ContactState> kept_wall_states;
+  const size_t nw = walls_.size();
+  ensure_wall_states();
+  for (size_t b = 0; b < nb; ++b) {
+    if (flags[b]) {
+      if (forces_ready_ && bodies_.motion[b] == Motion::kDynamic) energy_reference_j_ -= body_energy_j(b);
+      continue;
+    }
+    const uint32_t nbi = static_cast<uint32_t>(kept_bodies.pos.size());
+    kept_bodies.pos.push_back(bodies_.pos[b]);
+    kept_bodies.vel.push_back(bodies_.vel[b]);
+    kept_bodies.force.push_back(bodies_.force[b]);
+    kept_bodies.torque.push_back(bodies_.torque[b]);
+    kept_bodies.omega.push_back(bodies_.omega[b]);
+    kept_bodies.ang_mom.push_back(bodies_.ang_mom[b]);
+    kept_bodies.orientation.push_back(bodies_.orientation[b]);
+    kept_bodies.inertia.push_back(bodies_.inertia[b]);
+    kept_bodies.mass.push_back(bodies_.mass[b]);
+    kept_bodies.volume_radius.push_back(bodies_.volume_radius[b]);
+    kept_bodies.motion.push_back(bodies_.motion[b]);
+    kept_bodies.first_sphere.push_back(static_cast<uint32_t>(kept_spheres.pos.size()));
+    kept_bodies.sphere_count.push_back(bodies_.sphere_count[b]);
+    kept_bodies.type.push_back(bodies_.type[b]);
+    kept_bodies.id.push_back(bodies_.id[b]);
+    for (uint32_t s = bodies_.first_sphere[b]; s < bodies_.first_sphere[b] + bodies_.sphere_count[b]; ++s) {
+      new_sphere[s] = static_cast<uint32_t>(kept_spheres.pos.size());
+      kept_spheres.pos.push_back(spheres_.pos[s]);
+      kept_spheres.offset.push_back(spheres_.offset[s]);
+      kept_spheres.radius.push_back(spheres_.radius[s]);
+      kept_spheres.body.push_back(nbi);
+      kept_spheres.material.push_back(spheres_.material[s]);
+      for (size_t w = 0; w < nw; ++w) kept_wall_states.push_back(wall_states_[s * nw + w]);
+    }
+  }
+  neighbors_.remap(new_sphere, kept_spheres.pos.size());
+  bodies_ = std::move(kept_bodies);
+  spheres_ = std::move(kept_spheres);
+  wall_states_ = std::move(kept_wall_states);
 }
 
 uint32_t Simulation::deepest_overlap_body() const {
@@ -420,6 +504,7 @@ void Simulation::step() {
   update_sphere_positions();
   if (neighbors_.needs_rebuild(spheres_)) neighbors_.rebuild(spheres_);
   compute_forces();
+  wake_flagged();
   for (size_t b = 0; b < nb; ++b) {
     if (bodies_.motion[b] != Motion::kDynamic) continue;
     bodies_.vel[b] += 0.5 * dt * bodies_.force[b] / bodies_.mass[b];

@@ -93,6 +93,28 @@ class Simulation {
   /// Advances one time step.
   void step();
 
+  /// Removes every body for which `remove(body)` is true; returns how many.
+  template <class Pred>
+  size_t remove_bodies_if(Pred remove) {
+    std::vector<uint8_t> flags(bodies_.size(), 0);
+    size_t n = 0;
+    for (size_t b = 0; b < bodies_.size(); ++b) {
+      if (remove(static_cast<uint32_t>(b))) {
+        flags[b] = 1;
+        ++n;
+      }
+    }
+    if (n > 0) remove_flagged(flags);
+    return n;
+  }
+
+  /// Freezes a body (section 3.5.2): it stops being integrated and acts as a fixed
+  /// neighbour until a moving body touches it.
+  void freeze(uint32_t body);
+  /// Wake speed: a frozen body wakes when a contact partner moves faster than this.
+  void set_wake_speed(double speed_m_s) { wake_speed_m_s_ = speed_m_s; }
+  size_t frozen_count() const;
+
   const Bodies& bodies() const { return bodies_; }
   Bodies& mutable_bodies() { return bodies_; }
   const Spheres& spheres() const { return spheres_; }
@@ -112,6 +134,9 @@ class Simulation {
   void check_energy();
   void ensure_wall_states();
   uint32_t deepest_overlap_body() const;
+  void remove_flagged(const std::vector<uint8_t>& flags);
+  void wake_flagged();
+  double body_energy_j(size_t b) const;
 
   SimulationConfig config_;
   InteractionTable interactions_;
@@ -126,7 +151,9 @@ class Simulation {
   bool forces_ready_ = false;
   double energy_reference_j_ = 0.0;  // E at start plus energy put in since
   double energy_scale_j_ = 0.0;
-  size_t energy_bodies_ = 0;
+  double wake_speed_m_s_ = 0.0;
+  uint64_t next_body_id_ = 0;
+  std::vector<uint8_t> wake_;  // frozen bodies touched by a moving one this step
 };
 
 }  // namespace snowpile::dem

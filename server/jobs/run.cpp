@@ -70,9 +70,50 @@ void add_report(v1::JobResult& result, const std::string& a, const std::string& 
 
 }  // namespace
 
-v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control) {
+v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, const std::string& output_dir) {
   v1::JobResult result;
-  if (spec.has_impact()) {
+  if (spec.has_repose()) {
+    TimeStepPlan plan;
+    const auto scene = to_repose_scene(spec, &plan, output_dir);
+    const auto& t = spec.repose();
+    const auto o = dem::run_repose(scene, control);
+    auto* r = result.mutable_repose();
+    r->set_angle_of_repose_deg(o.angle.mean_deg);
+    r->set_angle_of_repose_std_deg(o.angle.std_deg);
+    for (double a : o.angle.sector_deg) r->add_sector_angles_deg(a);
+    r->set_pile_mass_kg(o.pile_mass_kg);
+    r->set_pile_particle_count(o.pile_particle_count);
+    r->set_pile_height_m(o.pile_height_m);
+    r->set_bulk_density_kg_m3(o.density.density_kg_m3);
+    for (int k = 0; k < 3; ++k) r->add_density_cube_center_m(o.density.cube_center_m[k]);
+    r->set_density_cube_side_m(o.density.cube_side_m);
+    for (const auto& [radius, height] : o.profile) {
+      auto* p = r->add_profile();
+      p->set_radius_m(radius);
+      p->set_height_m(height);
+    }
+    r->set_fit_intercept_m(o.angle.fit_intercept_m);
+    r->set_fit_slope(o.angle.fit_slope);
+    r->set_fit_inner_radius_m(o.angle.inner_radius_m);
+    r->set_fit_outer_radius_m(o.angle.outer_radius_m);
+    r->set_stop_reason(o.stop == dem::ReposeStop::kStoppedGrowing ? v1::STOP_PILE_STOPPED_GROWING : v1::STOP_MAX_TIME);
+    r->set_pour_time_s(o.pour_time_s);
+    r->set_particles_file(o.particles_file);
+    fill_stats(*result.mutable_stats(), o.stats, o.wall_time_s, plan, t.numerics().youngs_modulus_scale(),
+               t.numerics().threads());
+    result.mutable_stats()->set_particles_created(o.created);
+    result.mutable_stats()->set_particles_deleted(o.deleted);
+    result.mutable_stats()->set_particles_frozen(o.frozen_at_end);
+    double r_min = 1e300;
+    for (const auto& type : scene.types) r_min = std::min(r_min, type.radius_m);
+    add_report(result, t.particle_material().name(), t.particle_material().name(), scene.sim.contact, scene.particle,
+               scene.particle, scene.particle_particle, 0.5 * r_min, t.contact().tabor_separation_m());
+    add_report(result, t.particle_material().name(), t.wall_material().name(), scene.sim.contact, scene.particle,
+               scene.wall, scene.particle_wall, r_min, t.contact().tabor_separation_m());
+    if (o.stop == dem::ReposeStop::kMaxTime) {
+      result.add_warnings("the pile was still growing at repose.stop.max_time_s; its angle may not be final");
+    }
+  } else if (spec.has_impact()) {
     TimeStepPlan plan;
     const auto scene = to_impact_scene(spec, &plan);
     const auto& t = spec.impact();

@@ -9,7 +9,9 @@ namespace snowpile::jobs {
 
 /// Runs `canonical` (see canonicalize()). Throws dem::NumericalFault on a numerical
 /// fault, dem::Cancelled when cancelled, SpecError on a bad spec.
-v1::JobResult run_job(const v1::JobSpec& canonical, const dem::RunControl& control = {});
+/// `output_dir`: where a repose job writes its particle files ("" for none).
+v1::JobResult run_job(const v1::JobSpec& canonical, const dem::RunControl& control = {},
+                      const std::string& output_dir = "");
 
 /// The pair report of one interaction: E*, R*, Γ after rescale, pull-off force,
 /// restitution and Tabor number (eq. 2.11), with a warning outside the model's regime.

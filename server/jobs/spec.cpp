@@ -68,6 +68,27 @@ const Range kSeparation{1e-12, 1e-6, true, false, "m"};
 const Range kPreload{0.0, 1e3, true, false, "N"};
 const Range kPullSpeed{0.0, 10.0, true, false, "m/s"};
 const Range kCurvePoints{2.0, 1e5, false, false, ""};
+const Range kFallHeight{0.0, 1.0, true, false, "m"};
+const Range kPlatformDiameter{1e-4, 0.5, true, false, "m"};
+const Range kRate{0.0, 1e7, false, false, "1/s"};
+const Range kCheckInterval{0.0, 10.0, true, false, "s"};
+const Range kChecks{1.0, 1000.0, false, false, ""};
+const Range kFraction{0.0, 1.0, true, false, ""};
+const Range kWindow{0.0, 100.0, true, false, "s"};
+const Range kSettle{0.0, 100.0, false, false, "s"};
+const Range kSectors{1.0, 360.0, false, false, ""};
+const Range kBinWidth{0.0, 0.1, false, false, "m"};
+const Range kCube{0.0, 0.5, true, false, "m"};
+const Range kRestingSpeed{0.0, 100.0, true, false, "m/s"};
+const Range kFrameInterval{0.0, 100.0, false, false, "s"};
+const Range kReposeMaxTime{0.0, 100.0, true, false, "s"};
+
+// Thesis table 3.1 (radii) and table 3.4 (creation rates, 50,000 /s in all).
+struct ThesisType {
+  double radius_m, rate_per_s;
+};
+constexpr ThesisType kThesisTypes[] = {
+    {225e-6, 11836.0}, {300e-6, 11015.0}, {350e-6, 9952.0}, {367e-6, 9343.0}, {415e-6, 7854.0}};
 
 v1::Material with_defaults(const v1::Material& in, const v1::Material& fallback) {
   v1::Material m = fallback;
@@ -219,6 +240,10 @@ v1::Material asa_material() {
   return m;
 }
 
+namespace {
+void repose_defaults(v1::ReposeScene& t);
+}  // namespace
+
 v1::JobSpec parse_spec_json(const std::string& json) {
   v1::JobSpec spec;
   google::protobuf::util::JsonParseOptions options;
@@ -236,8 +261,9 @@ v1::JobSpec parse_spec_json(const std::string& json) {
 void apply_defaults(v1::JobSpec& spec) {
   if (!spec.has_seed()) spec.set_seed(1);
   if (spec.kind_case() == v1::JobSpec::KIND_NOT_SET) {
-    throw SpecError("kind", "job spec names no job kind: set one of impact, pulloff");
+    throw SpecError("kind", "job spec names no job kind: set one of impact, pulloff, repose");
   }
+  if (spec.has_repose()) repose_defaults(*spec.mutable_repose());
   if (spec.has_impact()) {
     auto& t = *spec.mutable_impact();
     if (!t.has_radius_m()) t.set_radius_m(kDefaultRadiusM);
@@ -286,7 +312,160 @@ void apply_defaults(v1::JobSpec& spec) {
   }
 }
 
+namespace {
+
+v1::Interaction* find_interaction(v1::ReposeScene& scene, const std::string& a, const std::string& b) {
+  for (auto& i : *scene.mutable_interactions()) {
+    if ((i.material_a() == a && i.material_b() == b) || (i.material_a() == b && i.material_b() == a)) return &i;
+  }
+  return nullptr;
+}
+
+void default_interaction(v1::Interaction& i, double adhesion) {
+  if (!i.has_work_of_adhesion_j_m2()) i.set_work_of_adhesion_j_m2(adhesion);
+  if (!i.has_sliding_friction()) i.set_sliding_friction(kSlidingFriction);
+  if (!i.has_rolling_friction()) i.set_rolling_friction(kRollingFriction);
+}
+
+void repose_defaults(v1::ReposeScene& t) {
+  if (!t.has_fall_height_m()) t.set_fall_height_m(0.03);  // section 3.3.1
+  if (!t.has_platform_diameter_m()) t.set_platform_diameter_m(0.025);
+  if (!t.has_platform_thickness_m()) t.set_platform_thickness_m(0.005);
+  if (!t.has_hopper_side_m()) t.set_hopper_side_m(0.025);
+  if (t.particle_types_size() == 0) {
+    for (const auto& type : kThesisTypes) {
+      auto* p = t.add_particle_types();
+      p->set_radius_m(type.radius_m);
+      p->set_creation_rate_per_s(type.rate_per_s);
+    }
+  }
+  for (auto& p : *t.mutable_particle_types()) {
+    if (!p.has_radius_m()) p.set_radius_m(kDefaultRadiusM);
+    if (!p.has_creation_rate_per_s()) p.set_creation_rate_per_s(10000.0);
+    if (p.shape() == v1::PARTICLE_SHAPE_UNSPECIFIED) p.set_shape(v1::SHAPE_SPHERE);
+  }
+  *t.mutable_particle_material() = with_defaults(t.particle_material(), ice_material());
+  *t.mutable_wall_material() = with_defaults(t.wall_material(), asa_material());
+  const std::string ice = t.particle_material().name(), wall = t.wall_material().name();
+  v1::Interaction* pp = find_interaction(t, ice, ice);
+  if (!pp) {
+    pp = t.add_interactions();
+    pp->set_material_a(ice);
+    pp->set_material_b(ice);
+  }
+  default_interaction(*pp, kIceIceAdhesion);
+  v1::Interaction* pw = find_interaction(t, ice, wall);
+  if (!pw) {
+    pw = t.add_interactions();
+    pw->set_material_a(ice);
+    pw->set_material_b(wall);
+  }
+  default_interaction(*pw, kIceWallAdhesion);
+  bool constant = false;
+  for (const auto& i : t.interactions()) constant = constant || i.has_restitution();
+  default_contact(*t.mutable_contact(), constant);
+  if (t.contact().restitution() == v1::RESTITUTION_CONSTANT) {
+    for (auto& i : *t.mutable_interactions()) {
+      if (!i.has_restitution()) i.set_restitution(1.0);
+    }
+  }
+  default_numerics(*t.mutable_numerics());
+  if (!t.has_drag()) t.set_drag(true);
+  auto& f = *t.mutable_freezing();
+  if (!f.has_enabled()) f.set_enabled(true);  // the thesis ran with EDEM's dynamic domain
+  if (!f.has_check_interval_s()) f.set_check_interval_s(0.01);
+  if (!f.has_checks()) f.set_checks(3);
+  if (!f.has_displacement_fraction()) f.set_displacement_fraction(0.01);
+  auto& stop = *t.mutable_stop();
+  if (!stop.has_max_time_s()) stop.set_max_time_s(1.5);
+  if (!stop.has_mass_window_s()) stop.set_mass_window_s(0.1);
+  if (!stop.has_mass_change_fraction()) stop.set_mass_change_fraction(0.02);
+  if (!stop.has_settle_time_s()) stop.set_settle_time_s(0.1);
+  if (!stop.has_settle_speed_m_s()) stop.set_settle_speed_m_s(1e-3);
+  auto& m = *t.mutable_measurement();
+  if (!m.has_sectors()) m.set_sectors(8);
+  if (!m.has_inner_fraction()) m.set_inner_fraction(0.2);
+  if (!m.has_outer_fraction()) m.set_outer_fraction(0.9);
+  if (!m.has_bin_width_m()) m.set_bin_width_m(0.0);
+  if (!m.has_density_cube_m()) m.set_density_cube_m(0.005);
+  if (!m.has_resting_speed_m_s()) m.set_resting_speed_m_s(0.05);
+  if (!t.has_frame_interval_s()) t.set_frame_interval_s(0.0);
+}
+
+void validate_repose(const v1::ReposeScene& t) {
+  const std::string p = "repose";
+  check(p + ".fall_height_m", t.fall_height_m(), kFallHeight);
+  check(p + ".platform_diameter_m", t.platform_diameter_m(), kPlatformDiameter);
+  check(p + ".platform_thickness_m", t.platform_thickness_m(), kPlatformDiameter);
+  check(p + ".hopper_side_m", t.hopper_side_m(), kPlatformDiameter);
+  double r_max = 0.0, rate = 0.0;
+  for (int i = 0; i < t.particle_types_size(); ++i) {
+    const std::string q = p + ".particle_types[" + std::to_string(i) + "]";
+    check(q + ".radius_m", t.particle_types(i).radius_m(), kRadius);
+    check(q + ".creation_rate_per_s", t.particle_types(i).creation_rate_per_s(), kRate);
+    r_max = std::max(r_max, t.particle_types(i).radius_m());
+    rate += t.particle_types(i).creation_rate_per_s();
+  }
+  if (rate <= 0.0) throw SpecError(p + ".particle_types", "repose.particle_types: the total creation rate is 0");
+  if (2.0 * r_max >= t.hopper_side_m()) {
+    throw SpecError(p + ".hopper_side_m", "repose.hopper_side_m = " + fmt(t.hopper_side_m()) +
+                                              " m is too small for particles of radius " + fmt(r_max) +
+                                              " m: allowed (" + fmt(2.0 * r_max) + ", 0.5] m");
+  }
+  if (t.platform_diameter_m() <= 2.0 * r_max) {
+    throw SpecError(p + ".platform_diameter_m", "repose.platform_diameter_m = " + fmt(t.platform_diameter_m()) +
+                                                    " m is not larger than the largest particle (diameter " +
+                                                    fmt(2.0 * r_max) + " m)");
+  }
+  if (t.fall_height_m() <= 2.0 * r_max) {
+    throw SpecError(p + ".fall_height_m", "repose.fall_height_m = " + fmt(t.fall_height_m()) +
+                                              " m: allowed (" + fmt(2.0 * r_max) + ", 1] m (above the largest particle)");
+  }
+  check_material(p + ".particle_material", t.particle_material());
+  check_material(p + ".wall_material", t.wall_material());
+  for (int i = 0; i < t.interactions_size(); ++i) {
+    const auto& in = t.interactions(i);
+    const std::string q = p + ".interactions[" + std::to_string(i) + "]";
+    const auto known = [&](const std::string& name) {
+      return name == t.particle_material().name() || name == t.wall_material().name();
+    };
+    if (!known(in.material_a())) throw SpecError(q + ".material_a", q + ".material_a = '" + in.material_a() + "' names no material of the scene");
+    if (!known(in.material_b())) throw SpecError(q + ".material_b", q + ".material_b = '" + in.material_b() + "' names no material of the scene");
+    check(q + ".work_of_adhesion_j_m2", in.work_of_adhesion_j_m2(), kAdhesion);
+    check(q + ".sliding_friction", in.sliding_friction(), kFriction);
+    check(q + ".rolling_friction", in.rolling_friction(), kFriction);
+    if (in.has_restitution()) check(q + ".restitution", in.restitution(), kRestitution);
+  }
+  check_contact(p + ".contact", t.contact());
+  check_numerics(p + ".numerics", t.numerics());
+  check(p + ".freezing.check_interval_s", t.freezing().check_interval_s(), kCheckInterval);
+  check(p + ".freezing.checks", t.freezing().checks(), kChecks);
+  check(p + ".freezing.displacement_fraction", t.freezing().displacement_fraction(), kFraction);
+  check(p + ".stop.max_time_s", t.stop().max_time_s(), kReposeMaxTime);
+  check(p + ".stop.mass_window_s", t.stop().mass_window_s(), kWindow);
+  check(p + ".stop.mass_change_fraction", t.stop().mass_change_fraction(), kFraction);
+  check(p + ".stop.settle_time_s", t.stop().settle_time_s(), kSettle);
+  check(p + ".stop.settle_speed_m_s", t.stop().settle_speed_m_s(), kRestingSpeed);
+  check(p + ".measurement.sectors", t.measurement().sectors(), kSectors);
+  check(p + ".measurement.inner_fraction", t.measurement().inner_fraction(), {0.0, 1.0, false, true, ""});
+  check(p + ".measurement.outer_fraction", t.measurement().outer_fraction(), kFraction);
+  if (t.measurement().inner_fraction() >= t.measurement().outer_fraction()) {
+    throw SpecError(p + ".measurement.inner_fraction", "repose.measurement.inner_fraction must be below outer_fraction");
+  }
+  check(p + ".measurement.bin_width_m", t.measurement().bin_width_m(), kBinWidth);
+  check(p + ".measurement.density_cube_m", t.measurement().density_cube_m(), kCube);
+  check(p + ".measurement.resting_speed_m_s", t.measurement().resting_speed_m_s(), kRestingSpeed);
+  check(p + ".frame_interval_s", t.frame_interval_s(), kFrameInterval);
+}
+
+}  // namespace
+
 void validate(const v1::JobSpec& spec) {
+  if (spec.has_repose()) {
+    validate_repose(spec.repose());
+    to_repose_scene(spec);  // the time-step check
+    return;
+  }
   if (spec.has_impact()) {
     const auto& t = spec.impact();
     const std::string p = "impact";
@@ -329,7 +508,7 @@ void validate(const v1::JobSpec& spec) {
     }
     to_pulloff_scene(spec);
   } else {
-    throw SpecError("kind", "job spec names no job kind: set one of impact, pulloff");
+    throw SpecError("kind", "job spec names no job kind: set one of impact, pulloff, repose");
   }
 }
 
@@ -412,6 +591,63 @@ dem::PulloffScene to_pulloff_scene(const v1::JobSpec& spec, TimeStepPlan* plan_o
   if (plan_out) *plan_out = plan;
   scene.sim = base_sim_config(t.contact(), t.numerics(), plan.time_step_s);
   return scene;
+}
+
+dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* plan_out, const std::string& output_dir) {
+  const auto& t = spec.repose();
+  const double s = t.numerics().youngs_modulus_scale();
+  dem::ReposeSceneConfig c;
+  c.fall_height_m = t.fall_height_m();
+  c.platform_diameter_m = t.platform_diameter_m();
+  c.platform_thickness_m = t.platform_thickness_m();
+  c.hopper_side_m = t.hopper_side_m();
+  double r_min = 1e300;
+  for (const auto& p : t.particle_types()) {
+    const bool clump = p.shape() == v1::SHAPE_CLUMP3;
+    c.types.push_back({p.radius_m(), p.creation_rate_per_s(), clump});
+    r_min = std::min(r_min, clump ? dem::three_sphere_clump(p.radius_m())[0].radius_m : p.radius_m());
+  }
+  c.particle = to_material(t.particle_material(), s);
+  c.wall = to_material(t.wall_material(), s);
+  const std::string ice = t.particle_material().name(), wall = t.wall_material().name();
+  for (const auto& in : t.interactions()) {
+    const dem::PairInput pair{scaled_adhesion(in.work_of_adhesion_j_m2(), s), in.sliding_friction(),
+                              in.rolling_friction(), in.has_restitution() ? in.restitution() : 1.0};
+    const bool is_pp = in.material_a() == ice && in.material_b() == ice;
+    (is_pp ? c.particle_particle : c.particle_wall) = pair;
+  }
+  // Largest expected speed: free fall from the hopper without drag.
+  const double speed = std::sqrt(2.0 * 9.81 * t.fall_height_m());
+  const double m_min = sphere_mass(r_min, c.particle.density_kg_m3);
+  const double e_pp = dem::contact::effective_youngs_modulus(c.particle.youngs_modulus_pa, c.particle.poisson_ratio,
+                                                             c.particle.youngs_modulus_pa, c.particle.poisson_ratio);
+  const double e_pw = dem::contact::effective_youngs_modulus(c.particle.youngs_modulus_pa, c.particle.poisson_ratio,
+                                                             c.wall.youngs_modulus_pa, c.wall.poisson_ratio);
+  const TimeStepPlan plan = plan_time_step("repose.numerics", t.numerics(), r_min, c.particle, speed,
+                                           {{0.5 * m_min, 0.5 * r_min, e_pp}, {m_min, r_min, e_pw}});
+  if (plan_out) *plan_out = plan;
+  c.sim = base_sim_config(t.contact(), t.numerics(), plan.time_step_s);
+  c.sim.drag_enabled = t.drag();
+  c.freezing.enabled = t.freezing().enabled();
+  c.freezing.check_interval_s = t.freezing().check_interval_s();
+  c.freezing.checks = t.freezing().checks();
+  c.freezing.displacement_m = t.freezing().displacement_fraction() * r_min;
+  c.max_time_s = t.stop().max_time_s();
+  c.mass_window_s = t.stop().mass_window_s();
+  c.mass_change_fraction = t.stop().mass_change_fraction();
+  c.settle_time_s = t.stop().settle_time_s();
+  c.settle_speed_m_s = t.stop().settle_speed_m_s();
+  c.measure.sectors = t.measurement().sectors();
+  c.measure.inner_fraction = t.measurement().inner_fraction();
+  c.measure.outer_fraction = t.measurement().outer_fraction();
+  c.measure.bin_width_m = t.measurement().bin_width_m();
+  c.measure.density_cube_m = t.measurement().density_cube_m();
+  c.measure.platform_radius_m = 0.5 * t.platform_diameter_m();
+  c.resting_speed_m_s = t.measurement().resting_speed_m_s();
+  c.seed = spec.seed();
+  c.frame_interval_s = t.frame_interval_s();
+  c.output_dir = output_dir;
+  return c;
 }
 
 }  // namespace snowpile::jobs

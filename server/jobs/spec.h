@@ -6,6 +6,7 @@
 
 #include "server/dem/scenes/impact.h"
 #include "server/dem/scenes/pulloff.h"
+#include "server/dem/scenes/repose.h"
 #include "snowpile/v1/spec.pb.h"
 
 namespace snowpile::jobs {
@@ -48,6 +49,9 @@ struct TimeStepPlan {
 
 dem::ImpactScene to_impact_scene(const v1::JobSpec& canonical, TimeStepPlan* plan = nullptr);
 dem::PulloffScene to_pulloff_scene(const v1::JobSpec& canonical, TimeStepPlan* plan = nullptr);
+/// `output_dir`: where frames and the final .vtp go ("" for none).
+dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& canonical, TimeStepPlan* plan = nullptr,
+                                       const std::string& output_dir = "");
 
 /// Thesis materials (tables 3.2 and 3.3).
 v1::Material ice_material();

@@ -1,0 +1,36 @@
+#include "server/dem/freezing/freezer.h"
+
+namespace snowpile::dem {
+
+size_t Freezer::update(Simulation& sim) {
+  if (!config_.enabled) return 0;
+  if (next_check_s_ < 0.0) next_check_s_ = sim.time_s() + config_.check_interval_s;
+  if (sim.time_s() < next_check_s_) return 0;
+  next_check_s_ += config_.check_interval_s;
+  const auto& bodies = sim.bodies();
+  const size_t n = bodies.size();
+  // Bodies keep their creation order through removals, so the old tracks and the
+  // current bodies merge by id in one pass.
+  std::vector<Track> next;
+  next.reserve(n);
+  size_t k = 0, frozen = 0;
+  const double limit2 = config_.displacement_m * config_.displacement_m;
+  for (size_t b = 0; b < n; ++b) {
+    while (k < tracks_.size() && tracks_[k].id < bodies.id[b]) ++k;
+    const bool seen = k < tracks_.size() && tracks_[k].id == bodies.id[b];
+    uint32_t still = 0;
+    if (seen && bodies.motion[b] == Motion::kDynamic &&
+        (bodies.pos[b] - tracks_[k].pos).squaredNorm() < limit2) {
+      still = tracks_[k].still + 1;
+      if (still >= config_.checks) {
+        sim.freeze(static_cast<uint32_t>(b));
+        ++frozen;
+      }
+    }
+    next.push_back({bodies.id[b], bodies.pos[b], still});
+  }
+  tracks_.swap(next);
+  return frozen;
+}
+
+}  // namespace snowpile::dem

@@ -1,0 +1,212 @@
+#include "server/dem/metrics/pile.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+namespace snowpile::dem {
+
+namespace {
+
+double mean_radius(const std::vector<PileSphere>& s) {
+  double sum = 0.0;
+  for (const auto& p : s) sum += p.radius_m;
+  return s.empty() ? 0.0 : sum / static_cast<double>(s.size());
+}
+
+double bin_width(const std::vector<PileSphere>& pile, const PileMeasureParams& params) {
+  return params.bin_width_m > 0.0 ? params.bin_width_m : 2.0 * mean_radius(pile);
+}
+
+struct Line {
+  double intercept, slope;  // h = intercept - slope r
+  bool ok;
+};
+
+Line fit(const std::vector<double>& r, const std::vector<double>& h, double r_lo, double r_hi) {
+  double n = 0, sr = 0, sh = 0, srr = 0, srh = 0;
+  for (size_t i = 0; i < r.size(); ++i) {
+    if (r[i] < r_lo || r[i] > r_hi) continue;
+    n += 1;
+    sr += r[i];
+    sh += h[i];
+    srr += r[i] * r[i];
+    srh += r[i] * h[i];
+  }
+  const double den = n * srr - sr * sr;
+  if (n < 3 || den <= 0.0) return {0, 0, false};
+  const double b = (n * srh - sr * sh) / den;
+  return {(sh - b * sr) / n, -b, true};
+}
+
+}  // namespace
+
+std::vector<PileSphere> spheres_on_platform(const std::vector<PileSphere>& all, double platform_radius_m) {
+  std::vector<PileSphere> out;
+  for (const auto& s : all) {
+    if (s.pos.z() >= 0.0 && std::hypot(s.pos.x(), s.pos.y()) <= platform_radius_m) out.push_back(s);
+  }
+  return out;
+}
+
+double pile_radius_m(const std::vector<PileSphere>& pile, double platform_radius_m) {
+  double r = 0.0;
+  for (const auto& s : pile) r = std::max(r, std::hypot(s.pos.x(), s.pos.y()) + s.radius_m);
+  return std::min(r, platform_radius_m);
+}
+
+double pile_height_m(const std::vector<PileSphere>& pile) {
+  double h = 0.0;
+  for (const auto& s : pile) h = std::max(h, s.pos.z() + s.radius_m);
+  return h;
+}
+
+std::vector<SectorSurface> sector_surfaces(const std::vector<PileSphere>& pile, const PileMeasureParams& params) {
+  const unsigned sectors = std::max(1u, params.sectors);
+  const double w = bin_width(pile, params);
+  const double r_pile = pile_radius_m(pile, params.platform_radius_m);
+  const int bins = std::max(1, static_cast<int>(std::ceil(r_pile / w)));
+  // Highest sphere top per (sector, bin), and the radius of that sphere.
+  std::vector<double> top(sectors * bins, -std::numeric_limits<double>::infinity()), at(sectors * bins, 0.0);
+  for (const auto& s : pile) {
+    const double r = std::hypot(s.pos.x(), s.pos.y());
+    const int bin = std::min(bins - 1, static_cast<int>(r / w));
+    double phi = std::atan2(s.pos.y(), s.pos.x());
+    if (phi < 0.0) phi += 2.0 * M_PI;
+    const unsigned sector = std::min(sectors - 1, static_cast<unsigned>(phi / (2.0 * M_PI) * sectors));
+    const size_t k = sector * bins + bin;
+    const double h = s.pos.z() + s.radius_m;
+    if (h > top[k]) {
+      top[k] = h;
+      at[k] = r;
+    }
+  }
+  std::vector<SectorSurface> out(sectors);
+  for (unsigned sec = 0; sec < sectors; ++sec) {
+    for (int b = 0; b < bins; ++b) {
+      const size_t k = sec * bins + b;
+      if (!std::isfinite(top[k])) continue;
+      out[sec].radius_m.push_back(at[k]);
+      out[sec].height_m.push_back(top[k]);
+    }
+  }
+  return out;
+}
+
+AngleOfRepose angle_of_repose(const std::vector<PileSphere>& pile, const PileMeasureParams& params) {
+  AngleOfRepose out;
+  const double r_pile = pile_radius_m(pile, params.platform_radius_m);
+  out.inner_radius_m = params.inner_fraction * r_pile;
+  out.outer_radius_m = params.outer_fraction * r_pile;
+  std::vector<double> all_r, all_h;
+  for (const auto& sec : sector_surfaces(pile, params)) {
+    const Line line = fit(sec.radius_m, sec.height_m, out.inner_radius_m, out.outer_radius_m);
+    if (line.ok) out.sector_deg.push_back(std::atan(line.slope) * 180.0 / M_PI);
+    all_r.insert(all_r.end(), sec.radius_m.begin(), sec.radius_m.end());
+    all_h.insert(all_h.end(), sec.height_m.begin(), sec.height_m.end());
+  }
+  if (!out.sector_deg.empty()) {
+    double sum = 0.0;
+    for (double a : out.sector_deg) sum += a;
+    out.mean_deg = sum / static_cast<double>(out.sector_deg.size());
+    double var = 0.0;
+    for (double a : out.sector_deg) var += (a - out.mean_deg) * (a - out.mean_deg);
+    out.std_deg = out.sector_deg.size() > 1 ? std::sqrt(var / static_cast<double>(out.sector_deg.size() - 1)) : 0.0;
+  }
+  const Line pooled = fit(all_r, all_h, out.inner_radius_m, out.outer_radius_m);
+  if (pooled.ok) {
+    out.fit_intercept_m = pooled.intercept;
+    out.fit_slope = pooled.slope;
+  }
+  return out;
+}
+
+std::vector<std::pair<double, double>> surface_profile(const std::vector<PileSphere>& pile,
+                                                       const PileMeasureParams& params) {
+  const double w = bin_width(pile, params);
+  std::vector<double> sum_r, sum_h;
+  std::vector<int> count;
+  for (const auto& sec : sector_surfaces(pile, params)) {
+    for (size_t i = 0; i < sec.radius_m.size(); ++i) {
+      const size_t bin = static_cast<size_t>(sec.radius_m[i] / w);
+      if (bin >= count.size()) {
+        sum_r.resize(bin + 1, 0.0);
+        sum_h.resize(bin + 1, 0.0);
+        count.resize(bin + 1, 0);
+      }
+      sum_r[bin] += sec.radius_m[i];
+      sum_h[bin] += sec.height_m[i];
+      ++count[bin];
+    }
+  }
+  std::vector<std::pair<double, double>> out;
+  for (size_t b = 0; b < count.size(); ++b) {
+    if (count[b] > 0) out.emplace_back(sum_r[b] / count[b], sum_h[b] / count[b]);
+  }
+  return out;
+}
+
+BulkDensity bulk_density_in_cube(const std::vector<PileSphere>& spheres, double particle_density_kg_m3,
+                                 const Vec3& center, double side, int lattice) {
+  BulkDensity out;
+  out.cube_center_m = center;
+  out.cube_side_m = side;
+  // Hash the spheres that can reach the cube into cells of the largest diameter.
+  double r_max = 0.0;
+  const Vec3 lo = center - Vec3::Constant(0.5 * side), hi = center + Vec3::Constant(0.5 * side);
+  std::vector<const PileSphere*> near;
+  for (const auto& s : spheres) {
+    if ((s.pos.array() >= lo.array() - s.radius_m).all() && (s.pos.array() <= hi.array() + s.radius_m).all()) {
+      near.push_back(&s);
+      r_max = std::max(r_max, s.radius_m);
+    }
+  }
+  if (near.empty()) return out;
+  const double cell = 2.0 * r_max;
+  auto key = [&](int x, int y, int z) {
+    return (static_cast<int64_t>(x) * 73856093) ^ (static_cast<int64_t>(y) * 19349663) ^
+           (static_cast<int64_t>(z) * 83492791);
+  };
+  auto cell_of = [&](double v, double origin) { return static_cast<int>(std::floor((v - origin) / cell)); };
+  std::unordered_multimap<int64_t, const PileSphere*> grid;
+  for (const auto* s : near) {
+    grid.emplace(key(cell_of(s->pos.x(), lo.x()), cell_of(s->pos.y(), lo.y()), cell_of(s->pos.z(), lo.z())), s);
+  }
+  const double h = side / lattice;
+  long inside = 0;
+  for (int i = 0; i < lattice; ++i) {
+    for (int j = 0; j < lattice; ++j) {
+      for (int k = 0; k < lattice; ++k) {
+        const Vec3 p = lo + h * Vec3(i + 0.5, j + 0.5, k + 0.5);
+        const int cx = cell_of(p.x(), lo.x()), cy = cell_of(p.y(), lo.y()), cz = cell_of(p.z(), lo.z());
+        bool hit = false;
+        for (int dx = -1; dx <= 1 && !hit; ++dx)
+          for (int dy = -1; dy <= 1 && !hit; ++dy)
+            for (int dz = -1; dz <= 1 && !hit; ++dz) {
+              auto range = grid.equal_range(key(cx + dx, cy + dy, cz + dz));
+              for (auto it = range.first; it != range.second; ++it) {
+                const auto* s = it->second;
+                if ((s->pos - p).squaredNorm() < s->radius_m * s->radius_m) {
+                  hit = true;
+                  break;
+                }
+              }
+            }
+        if (hit) ++inside;
+      }
+    }
+  }
+  out.solid_fraction = static_cast<double>(inside) / (static_cast<double>(lattice) * lattice * lattice);
+  out.density_kg_m3 = out.solid_fraction * particle_density_kg_m3;
+  return out;
+}
+
+BulkDensity bulk_density(const std::vector<PileSphere>& pile, double particle_density_kg_m3,
+                         const PileMeasureParams& params) {
+  const double side = params.density_cube_m;
+  const Vec3 center(0.0, 0.0, 2.0 * mean_radius(pile) + 0.5 * side);
+  return bulk_density_in_cube(pile, particle_density_kg_m3, center, side);
+}
+
+}  // namespace snowpile::dem

@@ -1,0 +1,74 @@
+#pragma once
+/// Pile metrics from particle positions (DESIGN.md, "Measuring a pile"): one
+/// function per metric, all on the same list of spheres, platform top centred at
+/// the origin, z up.
+#include <vector>
+
+#include "server/dem/types.h"
+
+namespace snowpile::dem {
+
+struct PileSphere {
+  Vec3 pos;
+  double radius_m;
+};
+
+struct PileMeasureParams {
+  double platform_radius_m = 0.0125;
+  unsigned sectors = 8;
+  double inner_fraction = 0.2;  // of the pile radius: the tip is left out
+  double outer_fraction = 0.9;  // and so is the rim
+  double bin_width_m = 0.0;     // 0: two mean radii
+  double density_cube_m = 0.005;
+};
+
+/// Spheres on the platform: centre above the platform top, within its radius.
+std::vector<PileSphere> spheres_on_platform(const std::vector<PileSphere>& all, double platform_radius_m);
+
+/// Radius of the pile's base: the platform radius, or less for a pile that does
+/// not cover it.
+double pile_radius_m(const std::vector<PileSphere>& pile, double platform_radius_m);
+
+/// Highest point of the pile above the platform top.
+double pile_height_m(const std::vector<PileSphere>& pile);
+
+struct SectorSurface {
+  std::vector<double> radius_m, height_m;  // outermost sphere top in each radial bin
+};
+
+/// The outer surface of the pile in each azimuthal sector.
+std::vector<SectorSurface> sector_surfaces(const std::vector<PileSphere>& pile, const PileMeasureParams& params);
+
+struct AngleOfRepose {
+  double mean_deg = 0.0;
+  double std_deg = 0.0;  // spread over sectors
+  std::vector<double> sector_deg;
+  double fit_intercept_m = 0.0, fit_slope = 0.0;  // all sectors pooled: h = intercept - slope r
+  double inner_radius_m = 0.0, outer_radius_m = 0.0;
+};
+
+/// Angle of repose: a line fit of surface height against radius inside the fit
+/// window, in every sector; the mean over sectors and its spread.
+AngleOfRepose angle_of_repose(const std::vector<PileSphere>& pile, const PileMeasureParams& params);
+
+/// Surface profile pooled over sectors: mean outer height per radial bin.
+std::vector<std::pair<double, double>> surface_profile(const std::vector<PileSphere>& pile,
+                                                       const PileMeasureParams& params);
+
+struct BulkDensity {
+  double density_kg_m3 = 0.0;
+  double solid_fraction = 0.0;
+  Vec3 cube_center_m = Vec3::Zero();
+  double cube_side_m = 0.0;
+};
+
+/// Bulk density in a cube on the pile's axis (thesis section 4.6), its base two
+/// mean radii above the platform; solid volume by a 120^3 point lattice.
+BulkDensity bulk_density(const std::vector<PileSphere>& pile, double particle_density_kg_m3,
+                         const PileMeasureParams& params);
+
+/// Bulk density in a given axis-aligned cube.
+BulkDensity bulk_density_in_cube(const std::vector<PileSphere>& spheres, double particle_density_kg_m3,
+                                 const Vec3& center_m, double side_m, int lattice = 120);
+
+}  // namespace snowpile::dem

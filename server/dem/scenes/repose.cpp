@@ -1,0 +1,169 @@
+#include "server/dem/scenes/repose.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "server/dem/io/particles_io.h"
+#include "server/dem/scenes/step_loop.h"
+
+namespace snowpile::dem {
+
+std::vector<PileSphere> resting_pile(const Simulation& sim, double platform_radius_m, double resting_speed_m_s,
+                                     double* pile_mass_kg, size_t* bodies) {
+  const auto& b = sim.bodies();
+  const auto& s = sim.spheres();
+  std::vector<PileSphere> pile;
+  double mass = 0.0;
+  size_t count = 0;
+  for (size_t i = 0; i < b.size(); ++i) {
+    if (b.pos[i].z() < 0.0 || std::hypot(b.pos[i].x(), b.pos[i].y()) > platform_radius_m) continue;
+    if (b.vel[i].norm() > resting_speed_m_s) continue;
+    mass += b.mass[i];
+    ++count;
+    for (uint32_t k = b.first_sphere[i]; k < b.first_sphere[i] + b.sphere_count[i]; ++k) {
+      pile.push_back({s.pos[k], s.radius[k]});
+    }
+  }
+  if (pile_mass_kg) *pile_mass_kg = mass;
+  if (bodies) *bodies = count;
+  return pile;
+}
+
+ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& control) {
+  InteractionTable table({config.particle, config.wall});
+  table.set(0, 0, config.particle_particle);
+  table.set(0, 1, config.particle_wall);
+  Simulation sim(config.sim, std::move(table));
+  const double r_platform = 0.5 * config.platform_diameter_m;
+  // The platform: its top face and its side (an ASA cylinder, thesis fig. 3.5).
+  sim.add_wall(Wall{DiscWall{Vec3::Zero(), Vec3::UnitZ(), r_platform}, 1});
+  sim.add_wall(Wall{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), r_platform, -config.platform_thickness_m, 0.0}, 1});
+
+  double r_min = 1e300;
+  for (const auto& t : config.types) r_min = std::min(r_min, t.clump ? three_sphere_clump(t.radius_m)[0].radius_m : t.radius_m);
+  FreezingConfig freezing = config.freezing;
+  Freezer freezer(freezing);
+  // A frozen particle wakes when a neighbour moves faster than it could while
+  // counting as still.
+  sim.set_wake_speed(freezing.displacement_m / freezing.check_interval_s);
+
+  Hopper hopper({Vec3(0, 0, config.fall_height_m), config.hopper_side_m, config.types, 0}, config.seed);
+  const double half_box = 0.5 * std::max(config.hopper_side_m, config.platform_diameter_m) + 0.01;
+  const double z_floor = -config.platform_thickness_m - 0.002;
+  const double z_ceiling = config.fall_height_m + 0.01;
+
+  ReposeOutcome out;
+  std::vector<std::pair<double, std::string>> frames;
+  auto write_frame = [&]() {
+    char name[64];
+    std::snprintf(name, sizeof name, "frame_%05zu.vtp", frames.size());
+    write_vtp(sim, (std::filesystem::path(config.output_dir) / name).string());
+    frames.emplace_back(sim.time_s(), name);
+  };
+  if (!config.output_dir.empty()) std::filesystem::create_directories(config.output_dir);
+
+  StepLoop loop(sim, control, config.max_time_s);
+  bool pouring = true;
+  double next_insert = 0.0, next_removal = config.removal_interval_s, next_mass_check = config.mass_window_s;
+  double next_frame = config.frame_interval_s > 0.0 && !config.output_dir.empty() ? 0.0 : 1e300;
+  double settle_end = 1e300;
+  double last_mass = 0.0, pile_mass = 0.0;
+  out.stop = ReposeStop::kMaxTime;
+  while (sim.time_s() < config.max_time_s) {
+    if (pouring && sim.time_s() >= next_insert) {
+      hopper.fill(sim, sim.time_s());
+      next_insert += config.insertion_interval_s;
+    }
+    sim.step();
+    freezer.update(sim);
+    const double t = sim.time_s();
+    if (out.first_arrival_time_s < 0.0) {
+      const auto& b = sim.bodies();
+      for (size_t i = 0; i < b.size(); ++i) {
+        if (b.pos[i].z() - b.volume_radius[i] <= 0.0 && std::hypot(b.pos[i].x(), b.pos[i].y()) < r_platform) {
+          out.first_arrival_time_s = t;
+          out.first_arrival_speed_m_s = b.vel[i].norm();
+          out.first_arrival_radius_m = b.volume_radius[i];
+          break;
+        }
+      }
+    }
+    if (t >= next_removal) {
+      next_removal += config.removal_interval_s;
+      out.deleted += sim.remove_bodies_if([&](uint32_t i) {
+        const Vec3& p = sim.bodies().pos[i];
+        return p.z() < z_floor || p.z() > z_ceiling || std::abs(p.x()) > half_box || std::abs(p.y()) > half_box;
+      });
+    }
+    if (t >= next_frame) {
+      write_frame();
+      next_frame += config.frame_interval_s;
+    }
+    if (t >= next_mass_check) {
+      next_mass_check += config.mass_window_s;
+      resting_pile(sim, r_platform, config.resting_speed_m_s, &pile_mass);
+      // Stopped growing: less than the set fraction gained over a window.
+      if (pouring && last_mass > 0.0 && pile_mass - last_mass < config.mass_change_fraction * pile_mass) {
+        pouring = false;
+        out.pour_time_s = t;
+        settle_end = t + config.settle_time_s;
+      }
+      last_mass = pile_mass;
+    }
+    if (!pouring) {
+      if (t >= settle_end) {
+        out.stop = ReposeStop::kStoppedGrowing;
+        break;
+      }
+      if ((sim.stats().steps & 1023u) == 0) {
+        // Settled early once the remaining bodies are all but still.
+        double ke = 0.0, mass = 0.0;
+        for (size_t i = 0; i < sim.bodies().size(); ++i) {
+          if (sim.bodies().motion[i] != Motion::kDynamic) continue;
+          ke += sim.bodies().mass[i] * sim.bodies().vel[i].squaredNorm();
+          mass += sim.bodies().mass[i];
+        }
+        if (mass <= 0.0 || std::sqrt(ke / mass) < config.settle_speed_m_s) {
+          out.stop = ReposeStop::kStoppedGrowing;
+          break;
+        }
+      }
+    }
+    const double fraction = pouring ? 0.9 * t / config.max_time_s
+                                    : 0.9 + 0.1 * std::min(1.0, (t - out.pour_time_s) / config.settle_time_s);
+    loop.after_step(fraction, pile_mass);
+  }
+  if (pouring) out.pour_time_s = sim.time_s();
+  sim.remove_bodies_if([&](uint32_t i) {
+    const Vec3& p = sim.bodies().pos[i];
+    return p.z() < z_floor || std::abs(p.x()) > half_box || std::abs(p.y()) > half_box;
+  });
+
+  // Measure.
+  PileMeasureParams measure = config.measure;
+  measure.platform_radius_m = r_platform;
+  const auto pile = resting_pile(sim, r_platform, config.resting_speed_m_s, &out.pile_mass_kg, &out.pile_particle_count);
+  out.angle = angle_of_repose(pile, measure);
+  out.pile_height_m = pile_height_m(pile);
+  out.density = bulk_density(pile, config.particle.density_kg_m3, measure);
+  out.profile = surface_profile(pile, measure);
+  out.stats = sim.stats();
+  out.created = hopper.created();
+  for (size_t t = 0; t < config.types.size(); ++t) out.created_per_type.push_back(hopper.created_of_type(t));
+  out.frozen_at_end = sim.frozen_count();
+  if (!config.output_dir.empty()) {
+    out.particles_file = (std::filesystem::path(config.output_dir) / "final.vtp").string();
+    write_vtp(sim, out.particles_file);
+    if (!frames.empty()) {
+      write_frame();
+      write_pvd(frames, (std::filesystem::path(config.output_dir) / "frames.pvd").string());
+    }
+  }
+  out.wall_time_s = loop.wall_time_s();
+  loop.report(1.0, out.pile_mass_kg);
+  return out;
+}
+
+}  // namespace snowpile::dem

@@ -1,0 +1,71 @@
+#pragma once
+/// The angle-of-repose experiment (thesis chapter 3): particles fall from a square
+/// hopper onto an ASA platform and build a pile that grows until it stops; then
+/// the pile is measured.
+#include <string>
+#include <vector>
+
+#include "server/dem/freezing/freezer.h"
+#include "server/dem/insertion/hopper.h"
+#include "server/dem/materials.h"
+#include "server/dem/metrics/pile.h"
+#include "server/dem/run_control.h"
+#include "server/dem/simulation.h"
+
+namespace snowpile::dem {
+
+struct ReposeSceneConfig {
+  double fall_height_m = 0.03;
+  double platform_diameter_m = 0.025;
+  double platform_thickness_m = 0.005;
+  double hopper_side_m = 0.025;
+  std::vector<HopperType> types;
+  MaterialProps particle;
+  MaterialProps wall;
+  PairInput particle_particle;
+  PairInput particle_wall;
+  SimulationConfig sim;
+  FreezingConfig freezing;
+  double max_time_s = 1.5;
+  double mass_window_s = 0.1;
+  double mass_change_fraction = 0.02;
+  double settle_time_s = 0.1;
+  double settle_speed_m_s = 1e-3;
+  PileMeasureParams measure;
+  double resting_speed_m_s = 0.05;
+  uint64_t seed = 1;
+  double insertion_interval_s = 1e-4;
+  double removal_interval_s = 1e-3;
+  double frame_interval_s = 0.0;  // 0: no frames
+  std::string output_dir;         // frames, final .vtp and .pvd go here when set
+};
+
+enum class ReposeStop { kStoppedGrowing, kMaxTime };
+
+struct ReposeOutcome {
+  AngleOfRepose angle;
+  double pile_mass_kg = 0.0;
+  size_t pile_particle_count = 0;
+  double pile_height_m = 0.0;
+  BulkDensity density;
+  std::vector<std::pair<double, double>> profile;
+  ReposeStop stop = ReposeStop::kMaxTime;
+  double pour_time_s = 0.0;
+  SimulationStats stats;
+  uint64_t created = 0, deleted = 0, frozen_at_end = 0;
+  std::vector<uint64_t> created_per_type;
+  double first_arrival_time_s = -1.0;  // first particle to touch the platform
+  double first_arrival_speed_m_s = 0.0;
+  double first_arrival_radius_m = 0.0;
+  double wall_time_s = 0.0;
+  std::string particles_file;  // final .vtp when output_dir was set
+};
+
+/// The platform-top spheres of bodies resting on the platform (speed below the
+/// resting speed, centre of mass over the platform top).
+std::vector<PileSphere> resting_pile(const Simulation& sim, double platform_radius_m, double resting_speed_m_s,
+                                     double* pile_mass_kg = nullptr, size_t* bodies = nullptr);
+
+ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& control = {});
+
+}  // namespace snowpile::dem
