@@ -3,6 +3,8 @@
 function(snowpile_embed_presets out_cpp)
   file(GLOB preset_files CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/presets/*.json")
   list(SORT preset_files)
+  # Editing a preset re-runs the configure step, which rewrites the source.
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${preset_files})
   set(body "")
   foreach(f IN LISTS preset_files)
     get_filename_component(name "${f}" NAME_WE)

@@ -12,6 +12,9 @@ endfunction()
 file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 snowpile_test_suite(unit_tests unit ${unit_sources})
 file(GLOB validation_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*_test.cpp)
+list(FILTER validation_sources EXCLUDE REGEX "thesis_preset_test")
 snowpile_test_suite(validation_tests validation ${validation_sources})
+# Long physics runs: `ctest --preset slow`.
+snowpile_test_suite(slow_tests slow ${CMAKE_CURRENT_SOURCE_DIR}/validation/thesis_preset_test.cpp)
 
 add_subdirectory(e2e)

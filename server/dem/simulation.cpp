@@ -366,6 +366,33 @@ void Simulation::wake_flagged() {
   }
 }
 
+std::vector<uint8_t> Simulation::supported_by(const std::vector<size_t>& walls) const {
+  const size_t nb = bodies_.size();
+  // Union-find over bodies; index nb stands for the walls.
+  std::vector<uint32_t> parent(nb + 1);
+  for (size_t i = 0; i <= nb; ++i) parent[i] = static_cast<uint32_t>(i);
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto unite = [&](uint32_t a, uint32_t b) { parent[find(a)] = find(b); };
+  const size_t nw = walls_.size();
+  for (size_t i = 0; i < spheres_.size() && i < neighbors_.sphere_count(); ++i) {
+    for (uint32_t k = neighbors_.begin(i); k < neighbors_.end(i); ++k) {
+      if (neighbors_.state(k).active) unite(spheres_.body[i], spheres_.body[neighbors_.partner(k)]);
+    }
+    for (size_t w : walls) {
+      if (w < nw && i * nw + w < wall_states_.size() && wall_states_[i * nw + w].active) {
+        unite(spheres_.body[i], static_cast<uint32_t>(nb));
+      }
+    }
+  }
+  std::vector<uint8_t> out(nb, 0);
+  const uint32_t root = find(static_cast<uint32_t>(nb));
+  for (size_t b = 0; b < nb; ++b) out[b] = find(static_cast<uint32_t>(b)) == root;
+  return out;
+}
+
 size_t Simulation::frozen_count() const {
   return static_cast<size_t>(std::count(bodies_.motion.begin(), bodies_.motion.end(), Motion::kFrozen));
 }

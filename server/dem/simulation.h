@@ -115,6 +115,10 @@ class Simulation {
   void set_wake_speed(double speed_m_s) { wake_speed_m_s_ = speed_m_s; }
   size_t frozen_count() const;
 
+  /// Per body: 1 when a chain of active contacts links it to one of `walls`
+  /// (a grain resting on the platform, or on grains that do).
+  std::vector<uint8_t> supported_by(const std::vector<size_t>& walls) const;
+
   const Bodies& bodies() const { return bodies_; }
   Bodies& mutable_bodies() { return bodies_; }
   const Spheres& spheres() const { return spheres_; }

@@ -347,6 +347,15 @@ void repose_defaults(v1::ReposeScene& t) {
   *t.mutable_particle_material() = with_defaults(t.particle_material(), ice_material());
   *t.mutable_wall_material() = with_defaults(t.wall_material(), asa_material());
   const std::string ice = t.particle_material().name(), wall = t.wall_material().name();
+  // An entry that names no materials is, by position, particle-particle (0) or
+  // particle-wall (1): `--set repose.interactions[0].work_of_adhesion_j_m2=0.3`.
+  for (int i = 0; i < std::min(2, t.interactions_size()); ++i) {
+    auto& in = *t.mutable_interactions(i);
+    if (in.material_a().empty() && in.material_b().empty()) {
+      in.set_material_a(ice);
+      in.set_material_b(i == 0 ? ice : wall);
+    }
+  }
   v1::Interaction* pp = find_interaction(t, ice, ice);
   if (!pp) {
     pp = t.add_interactions();

@@ -171,3 +171,18 @@ TEST(TimeStep, RayleighStepOfTheSmallestThesisSphere) {
   // Issue 2: R = 225 um ice gives 3.80e-7 s within 0.5%.
   EXPECT_NEAR(rayleigh_time_step_s(225e-6, 920.0, 9.7e9, 0.31), 3.80e-7, 0.005 * 3.80e-7);
 }
+
+TEST(Dmt, PulloffIsTwoPiWR) {
+  // DMT (Derjaguin, Muller, Toporov 1975): constant attraction 2 pi Γ R*, no hysteresis.
+  ContactOptions options;
+  options.adhesion = AdhesionKind::kDmt;
+  options.restitution = RestitutionKind::kConstant;
+  PairParams pair{kEeffIce, effective_shear_modulus(kE, kNu, kE, kNu), 0.218, 0.1, 0.1, 1.0};
+  EXPECT_NEAR(pulloff_force_n(options, pair, 1.5e-4), 2.0 * kPi * 0.218 * 1.5e-4, 1e-15);
+  ContactState state;
+  ContactInput in{Vec3::UnitZ(), 1e-12, 1.5e-4, 1e-7, 3e-4, 3e-4, Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 1e-15, 1e10, 1e-8};
+  const auto out = evaluate_contact(options, pair, in, state);
+  EXPECT_NEAR(out.normal_force_n, -2.0 * kPi * 0.218 * 1.5e-4, 1e-9);
+  in.overlap_m = -1e-12;  // DMT lets go at zero overlap
+  EXPECT_FALSE(evaluate_contact(options, pair, in, state).in_contact);
+}

@@ -173,31 +173,32 @@ BulkDensity bulk_density_in_cube(const std::vector<PileSphere>& spheres, double 
   for (const auto* s : near) {
     grid.emplace(key(cell_of(s->pos.x(), lo.x()), cell_of(s->pos.y(), lo.y()), cell_of(s->pos.z(), lo.z())), s);
   }
-  const double h = side / lattice;
+  // Quasi-random points (the R3 Kronecker sequence, Roberts 2018) rather than a
+  // regular lattice, which would alias with an ordered packing.
+  const long points = static_cast<long>(lattice) * lattice * lattice;
+  const double g = 1.22074408460575947536;
+  const Vec3 alpha(1.0 / g, 1.0 / (g * g), 1.0 / (g * g * g));
   long inside = 0;
-  for (int i = 0; i < lattice; ++i) {
-    for (int j = 0; j < lattice; ++j) {
-      for (int k = 0; k < lattice; ++k) {
-        const Vec3 p = lo + h * Vec3(i + 0.5, j + 0.5, k + 0.5);
-        const int cx = cell_of(p.x(), lo.x()), cy = cell_of(p.y(), lo.y()), cz = cell_of(p.z(), lo.z());
-        bool hit = false;
-        for (int dx = -1; dx <= 1 && !hit; ++dx)
-          for (int dy = -1; dy <= 1 && !hit; ++dy)
-            for (int dz = -1; dz <= 1 && !hit; ++dz) {
-              auto range = grid.equal_range(key(cx + dx, cy + dy, cz + dz));
-              for (auto it = range.first; it != range.second; ++it) {
-                const auto* s = it->second;
-                if ((s->pos - p).squaredNorm() < s->radius_m * s->radius_m) {
-                  hit = true;
-                  break;
-                }
-              }
+  for (long n = 0; n < points; ++n) {
+    const Vec3 u = (0.5 + alpha.array() * static_cast<double>(n + 1)).unaryExpr([](double v) { return v - std::floor(v); });
+    const Vec3 p = lo + side * u;
+    const int cx = cell_of(p.x(), lo.x()), cy = cell_of(p.y(), lo.y()), cz = cell_of(p.z(), lo.z());
+    bool hit = false;
+    for (int dx = -1; dx <= 1 && !hit; ++dx)
+      for (int dy = -1; dy <= 1 && !hit; ++dy)
+        for (int dz = -1; dz <= 1 && !hit; ++dz) {
+          auto range = grid.equal_range(key(cx + dx, cy + dy, cz + dz));
+          for (auto it = range.first; it != range.second; ++it) {
+            const auto* s = it->second;
+            if ((s->pos - p).squaredNorm() < s->radius_m * s->radius_m) {
+              hit = true;
+              break;
             }
-        if (hit) ++inside;
-      }
-    }
+          }
+        }
+    if (hit) ++inside;
   }
-  out.solid_fraction = static_cast<double>(inside) / (static_cast<double>(lattice) * lattice * lattice);
+  out.solid_fraction = static_cast<double>(inside) / static_cast<double>(points);
   out.density_kg_m3 = out.solid_fraction * particle_density_kg_m3;
   return out;
 }

@@ -63,7 +63,7 @@ struct BulkDensity {
 };
 
 /// Bulk density in a cube on the pile's axis (thesis section 4.6), its base two
-/// mean radii above the platform; solid volume by a 120^3 point lattice.
+/// mean radii above the platform; solid volume from 120^3 quasi-random points.
 BulkDensity bulk_density(const std::vector<PileSphere>& pile, double particle_density_kg_m3,
                          const PileMeasureParams& params);
 

@@ -32,7 +32,7 @@ PulloffOutcome run_pulloff(const PulloffScene& scene, const RunControl& control)
   const uint32_t mover = sim.add_sphere(Vec3(0, 0, r + gap_m), Vec3(0, 0, -scene.pull_speed_m_s), r, 0, 0,
                                         Motion::kKinematic);
   if (scene.target_is_sphere) {
-    sim.add_sphere(Vec3(0, 0, -r), Vec3::Zero(), r, 0, 0, Motion::kFrozen);
+    sim.add_sphere(Vec3(0, 0, -r), Vec3::Zero(), r, 0, 0, Motion::kKinematic);  // held still
   } else {
     sim.add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 1});
   }

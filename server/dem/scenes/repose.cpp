@@ -17,7 +17,10 @@ std::vector<PileSphere> resting_pile(const Simulation& sim, double platform_radi
   std::vector<PileSphere> pile;
   double mass = 0.0;
   size_t count = 0;
+  // The platform's walls are the first two (top disc and side).
+  const auto supported = sim.supported_by({0, 1});
   for (size_t i = 0; i < b.size(); ++i) {
+    if (!supported[i]) continue;
     if (b.pos[i].z() < 0.0 || std::hypot(b.pos[i].x(), b.pos[i].y()) > platform_radius_m) continue;
     if (b.vel[i].norm() > resting_speed_m_s) continue;
     mass += b.mass[i];

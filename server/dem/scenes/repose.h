@@ -61,8 +61,8 @@ struct ReposeOutcome {
   std::string particles_file;  // final .vtp when output_dir was set
 };
 
-/// The platform-top spheres of bodies resting on the platform (speed below the
-/// resting speed, centre of mass over the platform top).
+/// The spheres of bodies resting on the platform: held up by it through a chain
+/// of contacts, slower than the resting speed, centre of mass over the platform top.
 std::vector<PileSphere> resting_pile(const Simulation& sim, double platform_radius_m, double resting_speed_m_s,
                                      double* pile_mass_kg = nullptr, size_t* bodies = nullptr);
 
