@@ -135,7 +135,7 @@ int run_command(const std::string& kind, const std::string& spec_file, const std
 }
 
 int measure_command(const std::string& file, double platform_diameter_m, double density, unsigned sectors,
-                    double inner, double outer, bool json) {
+                    double inner, double outer, bool radial, bool json) {
   if (!(platform_diameter_m > 0.0)) throw SpecError("--platform-diameter-m", "--platform-diameter-m must be > 0");
   if (!(inner >= 0.0 && inner < outer && outer <= 1.0)) {
     throw SpecError("--inner-fraction", "need 0 <= --inner-fraction < --outer-fraction <= 1");
@@ -151,6 +151,7 @@ int measure_command(const std::string& file, double platform_diameter_m, double 
   params.sectors = sectors;
   params.inner_fraction = inner;
   params.outer_fraction = outer;
+  params.method = radial ? snowpile::dem::FlankMethod::kRadialBins : snowpile::dem::FlankMethod::kHeightBins;
   const auto pile = snowpile::dem::spheres_on_platform(all, params.platform_radius_m);
   const auto angle = snowpile::dem::angle_of_repose(pile, params);
   const auto rho = snowpile::dem::bulk_density(pile, density, params);
@@ -176,6 +177,7 @@ int measure_command(const std::string& file, double platform_diameter_m, double 
   r.set_fit_inner_radius_m(angle.inner_radius_m);
   r.set_fit_outer_radius_m(angle.outer_radius_m);
   r.set_particles_file(file);
+  r.set_flank_method(angle.method == snowpile::dem::FlankMethod::kRadialBins ? "radial_bins" : "height_bins");
   if (json) {
     std::printf("%s\n", snowpile::jobs::to_json(r, true).c_str());
   } else {
@@ -231,6 +233,10 @@ int main(int argc, char** argv) {
   measure->add_option("--sectors", sectors, "azimuthal sectors (default 8)");
   measure->add_option("--inner-fraction", inner, "fit window start, fraction of the pile radius (default 0.2)");
   measure->add_option("--outer-fraction", outer, "fit window end (default 0.9)");
+  std::string method = "height";
+  measure->add_option("--method", method, "flank fit: height (radius against height, sees vertical sides; default) "
+                                          "or radial (height against radius)")
+      ->check(CLI::IsMember({"height", "radial"}));
   measure->add_flag("--json", measure_json, "print the ReposeResult fields as JSON");
 
   auto* list = app.add_subcommand("presets", "list the shipped presets");
@@ -270,7 +276,8 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (app.got_subcommand("measure")) {
-      return measure_command(measure_file, platform_diameter, particle_density, sectors, inner, outer, measure_json);
+      return measure_command(measure_file, platform_diameter, particle_density, sectors, inner, outer,
+                             method == "radial", measure_json);
     }
     return run_command(kind, spec_file, preset, sets, json, print_spec, quiet, output_dir);
   } catch (const SpecError& e) {

@@ -99,6 +99,7 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     r->set_stop_reason(o.stop == dem::ReposeStop::kStoppedGrowing ? v1::STOP_PILE_STOPPED_GROWING : v1::STOP_MAX_TIME);
     r->set_pour_time_s(o.pour_time_s);
     r->set_particles_file(o.particles_file);
+    r->set_flank_method(o.angle.method == dem::FlankMethod::kRadialBins ? "radial_bins" : "height_bins");
     fill_stats(*result.mutable_stats(), o.stats, o.wall_time_s, plan, t.numerics().youngs_modulus_scale(),
                t.numerics().threads());
     result.mutable_stats()->set_particles_created(o.created);

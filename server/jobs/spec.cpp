@@ -398,6 +398,9 @@ void repose_defaults(v1::ReposeScene& t) {
   if (!m.has_bin_width_m()) m.set_bin_width_m(0.0);
   if (!m.has_density_cube_m()) m.set_density_cube_m(0.005);
   if (!m.has_resting_speed_m_s()) m.set_resting_speed_m_s(0.05);
+  if (m.method() == v1::FLANK_METHOD_UNSPECIFIED) m.set_method(v1::FLANK_HEIGHT_BINS);
+  if (!m.has_low_fraction()) m.set_low_fraction(0.2);
+  if (!m.has_high_fraction()) m.set_high_fraction(0.8);
   if (!t.has_frame_interval_s()) t.set_frame_interval_s(0.0);
 }
 
@@ -460,6 +463,11 @@ void validate_repose(const v1::ReposeScene& t) {
   check(p + ".measurement.outer_fraction", t.measurement().outer_fraction(), kFraction);
   if (t.measurement().inner_fraction() >= t.measurement().outer_fraction()) {
     throw SpecError(p + ".measurement.inner_fraction", "repose.measurement.inner_fraction must be below outer_fraction");
+  }
+  check(p + ".measurement.low_fraction", t.measurement().low_fraction(), {0.0, 1.0, false, true, ""});
+  check(p + ".measurement.high_fraction", t.measurement().high_fraction(), kFraction);
+  if (t.measurement().low_fraction() >= t.measurement().high_fraction()) {
+    throw SpecError(p + ".measurement.low_fraction", "repose.measurement.low_fraction must be below high_fraction");
   }
   check(p + ".measurement.bin_width_m", t.measurement().bin_width_m(), kBinWidth);
   check(p + ".measurement.density_cube_m", t.measurement().density_cube_m(), kCube);
@@ -646,6 +654,10 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
   c.mass_change_fraction = t.stop().mass_change_fraction();
   c.settle_time_s = t.stop().settle_time_s();
   c.settle_speed_m_s = t.stop().settle_speed_m_s();
+  c.measure.method = t.measurement().method() == v1::FLANK_RADIAL_BINS ? dem::FlankMethod::kRadialBins
+                                                                       : dem::FlankMethod::kHeightBins;
+  c.measure.low_fraction = t.measurement().low_fraction();
+  c.measure.high_fraction = t.measurement().high_fraction();
   c.measure.sectors = t.measurement().sectors();
   c.measure.inner_fraction = t.measurement().inner_fraction();
   c.measure.outer_fraction = t.measurement().outer_fraction();

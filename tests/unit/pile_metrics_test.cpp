@@ -37,27 +37,47 @@ std::vector<PileSphere> cone(double deg, int rough_layers, uint64_t seed) {
   return out;
 }
 
-PileMeasureParams params() {
+PileMeasureParams params(FlankMethod method = FlankMethod::kHeightBins) {
   PileMeasureParams p;
+  p.method = method;
   p.platform_radius_m = kPlatform;
   return p;
 }
+const FlankMethod kMethods[] = {FlankMethod::kHeightBins, FlankMethod::kRadialBins};
 }  // namespace
 
 TEST(AngleOfRepose, PackedConesMeasureTheirAngle) {
-  for (double deg : {20.0, 35.0, 50.0, 65.0}) {
-    const auto a = angle_of_repose(cone(deg, 0, 1), params());
-    EXPECT_NEAR(a.mean_deg, deg, 0.5) << deg;
-    EXPECT_EQ(a.sector_deg.size(), 8u);
+  for (auto method : kMethods) {
+    for (double deg : {20.0, 35.0, 50.0, 65.0}) {
+      const auto a = angle_of_repose(cone(deg, 0, 1), params(method));
+      EXPECT_NEAR(a.mean_deg, deg, 0.5) << deg << " method " << static_cast<int>(method);
+      EXPECT_EQ(a.sector_deg.size(), 8u);
+      EXPECT_EQ(a.method, method);
+    }
   }
 }
 
 TEST(AngleOfRepose, RoughConesWithinOneAndAHalfDegrees) {
-  for (double deg : {20.0, 35.0, 50.0, 65.0}) {
-    const auto a = angle_of_repose(cone(deg, 2, 42 + static_cast<uint64_t>(deg)), params());
-    EXPECT_NEAR(a.mean_deg, deg, 1.5) << deg;
-    EXPECT_GT(a.std_deg, 0.0);
+  for (auto method : kMethods) {
+    for (double deg : {20.0, 35.0, 50.0, 65.0}) {
+      const auto a = angle_of_repose(cone(deg, 2, 42 + static_cast<uint64_t>(deg)), params(method));
+      EXPECT_NEAR(a.mean_deg, deg, 1.5) << deg << " method " << static_cast<int>(method);
+      EXPECT_GT(a.std_deg, 0.0);
+    }
   }
+}
+
+TEST(AngleOfRepose, AColumnIsNinetyDegreesByItsSide) {
+  // A block of packed spheres with vertical sides (thesis table 4.2's 90 degrees at
+  // Γ = 0.872): its flank is vertical; a fit of height against radius sees only its top.
+  std::vector<PileSphere> column;
+  const double pitch = 2 * kR, radius = 5e-3;
+  for (int i = -15; i <= 15; ++i)
+    for (int j = -15; j <= 15; ++j)
+      if (std::hypot(i, j) * pitch <= radius)
+        for (int k = 0; k < 25; ++k) column.push_back({Vec3(i * pitch, j * pitch, kR + k * pitch), kR});
+  EXPECT_GT(angle_of_repose(column, params(FlankMethod::kHeightBins)).mean_deg, 85.0);
+  EXPECT_LT(angle_of_repose(column, params(FlankMethod::kRadialBins)).mean_deg, 10.0);
 }
 
 TEST(AngleOfRepose, FlatLayerIsBelowThreeDegrees) {
@@ -65,7 +85,7 @@ TEST(AngleOfRepose, FlatLayerIsBelowThreeDegrees) {
   for (int i = -30; i <= 30; ++i)
     for (int j = -30; j <= 30; ++j)
       if (std::hypot(i, j) * 2 * kR < kPlatform - kR) layer.push_back({Vec3(i * 2 * kR, j * 2 * kR, kR), kR});
-  EXPECT_LT(std::abs(angle_of_repose(layer, params()).mean_deg), 3.0);
+  for (auto method : kMethods) EXPECT_LT(std::abs(angle_of_repose(layer, params(method)).mean_deg), 3.0);
 }
 
 TEST(AngleOfRepose, PileHeightAndProfileFollowTheCone) {

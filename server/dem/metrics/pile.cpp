@@ -42,10 +42,56 @@ Line fit(const std::vector<double>& r, const std::vector<double>& h, double r_lo
 
 }  // namespace
 
-std::vector<PileSphere> spheres_on_platform(const std::vector<PileSphere>& all, double platform_radius_m) {
+std::vector<PileSphere> spheres_on_platform(const std::vector<PileSphere>& all, double platform_radius_m,
+                                            double gap_fraction) {
+  std::vector<size_t> idx;
+  double r_max = 0.0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (all[i].pos.z() >= 0.0 && std::hypot(all[i].pos.x(), all[i].pos.y()) <= platform_radius_m) {
+      idx.push_back(i);
+      r_max = std::max(r_max, all[i].radius_m);
+    }
+  }
+  // Breadth-first search from the spheres touching the platform top, over a hash
+  // grid of cell 2 r_max (1 + gap).
+  const double cell = 2.0 * r_max * (1.0 + gap_fraction) + 1e-12;
+  auto key = [&](const Vec3& p) {
+    const auto c = (p / cell).array().floor().cast<int64_t>();
+    return (c.x() * 73856093) ^ (c.y() * 19349663) ^ (c.z() * 83492791);
+  };
+  std::unordered_multimap<int64_t, size_t> grid;
+  for (size_t k = 0; k < idx.size(); ++k) grid.emplace(key(all[idx[k]].pos), k);
+  std::vector<uint8_t> seen(idx.size(), 0);
+  std::vector<size_t> queue;
+  for (size_t k = 0; k < idx.size(); ++k) {
+    const auto& s = all[idx[k]];
+    if (s.pos.z() - s.radius_m <= gap_fraction * s.radius_m) {
+      seen[k] = 1;
+      queue.push_back(k);
+    }
+  }
+  for (size_t q = 0; q < queue.size(); ++q) {
+    const auto& s = all[idx[queue[q]]];
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const Vec3 probe = s.pos + cell * Vec3(dx, dy, dz);
+          auto range = grid.equal_range(key(probe));
+          for (auto it = range.first; it != range.second; ++it) {
+            const size_t k = it->second;
+            if (seen[k]) continue;
+            const auto& o = all[idx[k]];
+            const double reach = s.radius_m + o.radius_m + gap_fraction * std::min(s.radius_m, o.radius_m);
+            if ((o.pos - s.pos).squaredNorm() <= reach * reach) {
+              seen[k] = 1;
+              queue.push_back(k);
+            }
+          }
+        }
+  }
   std::vector<PileSphere> out;
-  for (const auto& s : all) {
-    if (s.pos.z() >= 0.0 && std::hypot(s.pos.x(), s.pos.y()) <= platform_radius_m) out.push_back(s);
+  for (size_t k = 0; k < idx.size(); ++k) {
+    if (seen[k]) out.push_back(all[idx[k]]);
   }
   return out;
 }
@@ -94,8 +140,46 @@ std::vector<SectorSurface> sector_surfaces(const std::vector<PileSphere>& pile, 
   return out;
 }
 
-AngleOfRepose angle_of_repose(const std::vector<PileSphere>& pile, const PileMeasureParams& params) {
+std::vector<SectorSurface> sector_sides(const std::vector<PileSphere>& pile, const PileMeasureParams& params) {
+  const unsigned sectors = std::max(1u, params.sectors);
+  const double w = bin_width(pile, params);
+  const double height = pile_height_m(pile);
+  const int bins = std::max(1, static_cast<int>(std::ceil(height / w)));
+  std::vector<double> edge(sectors * bins, -1.0);
+  for (const auto& s : pile) {
+    const double r = std::hypot(s.pos.x(), s.pos.y()) + s.radius_m;
+    const int bin = std::min(bins - 1, static_cast<int>(std::max(0.0, s.pos.z()) / w));
+    double phi = std::atan2(s.pos.y(), s.pos.x());
+    if (phi < 0.0) phi += 2.0 * M_PI;
+    const unsigned sector = std::min(sectors - 1, static_cast<unsigned>(phi / (2.0 * M_PI) * sectors));
+    edge[sector * bins + bin] = std::max(edge[sector * bins + bin], r);
+  }
+  std::vector<SectorSurface> out(sectors);
+  for (unsigned sec = 0; sec < sectors; ++sec) {
+    for (int b = 0; b < bins; ++b) {
+      if (edge[sec * bins + b] < 0.0) continue;
+      out[sec].radius_m.push_back(edge[sec * bins + b]);
+      out[sec].height_m.push_back((b + 0.5) * w);
+    }
+  }
+  return out;
+}
+
+namespace {
+
+void summarize(AngleOfRepose& out) {
+  if (out.sector_deg.empty()) return;
+  double sum = 0.0;
+  for (double a : out.sector_deg) sum += a;
+  out.mean_deg = sum / static_cast<double>(out.sector_deg.size());
+  double var = 0.0;
+  for (double a : out.sector_deg) var += (a - out.mean_deg) * (a - out.mean_deg);
+  out.std_deg = out.sector_deg.size() > 1 ? std::sqrt(var / static_cast<double>(out.sector_deg.size() - 1)) : 0.0;
+}
+
+AngleOfRepose radial_angle(const std::vector<PileSphere>& pile, const PileMeasureParams& params) {
   AngleOfRepose out;
+  out.method = FlankMethod::kRadialBins;
   const double r_pile = pile_radius_m(pile, params.platform_radius_m);
   out.inner_radius_m = params.inner_fraction * r_pile;
   out.outer_radius_m = params.outer_fraction * r_pile;
@@ -106,20 +190,57 @@ AngleOfRepose angle_of_repose(const std::vector<PileSphere>& pile, const PileMea
     all_r.insert(all_r.end(), sec.radius_m.begin(), sec.radius_m.end());
     all_h.insert(all_h.end(), sec.height_m.begin(), sec.height_m.end());
   }
-  if (!out.sector_deg.empty()) {
-    double sum = 0.0;
-    for (double a : out.sector_deg) sum += a;
-    out.mean_deg = sum / static_cast<double>(out.sector_deg.size());
-    double var = 0.0;
-    for (double a : out.sector_deg) var += (a - out.mean_deg) * (a - out.mean_deg);
-    out.std_deg = out.sector_deg.size() > 1 ? std::sqrt(var / static_cast<double>(out.sector_deg.size() - 1)) : 0.0;
-  }
+  summarize(out);
   const Line pooled = fit(all_r, all_h, out.inner_radius_m, out.outer_radius_m);
   if (pooled.ok) {
     out.fit_intercept_m = pooled.intercept;
     out.fit_slope = pooled.slope;
   }
   return out;
+}
+
+// Radius fitted against height, r = r0 - c h, so a vertical flank (c = 0) is as
+// well posed as any: the angle is atan(1/c).
+AngleOfRepose height_angle(const std::vector<PileSphere>& pile, const PileMeasureParams& params, bool& enough) {
+  AngleOfRepose out;
+  out.method = FlankMethod::kHeightBins;
+  const double h_pile = pile_height_m(pile);
+  const double h_lo = params.low_fraction * h_pile, h_hi = params.high_fraction * h_pile;
+  enough = (h_hi - h_lo) >= 3.0 * bin_width(pile, params);
+  if (!enough) return out;
+  std::vector<double> all_r, all_h;
+  for (const auto& sec : sector_sides(pile, params)) {
+    // fit() fits its second argument against its first: here r against h.
+    const Line line = fit(sec.height_m, sec.radius_m, h_lo, h_hi);
+    if (line.ok) out.sector_deg.push_back(std::atan2(1.0, line.slope) * 180.0 / M_PI);
+    all_r.insert(all_r.end(), sec.radius_m.begin(), sec.radius_m.end());
+    all_h.insert(all_h.end(), sec.height_m.begin(), sec.height_m.end());
+  }
+  summarize(out);
+  const Line pooled = fit(all_h, all_r, h_lo, h_hi);
+  if (pooled.ok && pooled.slope > 0.0) {
+    // The same line as h = intercept - slope r.
+    out.fit_slope = 1.0 / pooled.slope;
+    out.fit_intercept_m = pooled.intercept / pooled.slope;
+  } else if (pooled.ok) {
+    out.fit_slope = std::numeric_limits<double>::infinity();
+    out.fit_intercept_m = 0.0;
+  }
+  // The window in radius that the height window covers, for the plots.
+  out.inner_radius_m = pooled.ok ? pooled.intercept - pooled.slope * h_hi : 0.0;
+  out.outer_radius_m = pooled.ok ? pooled.intercept - pooled.slope * h_lo : 0.0;
+  return out;
+}
+
+}  // namespace
+
+AngleOfRepose angle_of_repose(const std::vector<PileSphere>& pile, const PileMeasureParams& params) {
+  if (params.method == FlankMethod::kHeightBins) {
+    bool enough = false;
+    AngleOfRepose out = height_angle(pile, params, enough);
+    if (enough && !out.sector_deg.empty()) return out;
+  }
+  return radial_angle(pile, params);
 }
 
 std::vector<std::pair<double, double>> surface_profile(const std::vector<PileSphere>& pile,

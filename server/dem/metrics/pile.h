@@ -13,17 +13,35 @@ struct PileSphere {
   double radius_m;
 };
 
+enum class FlankMethod {
+  /// Outer radius of the pile in height bins, radius fitted against height between
+  /// inner and outer fractions of the pile height: sees vertical flanks (blocks,
+  /// columns: 90 degrees), which a height-against-radius fit cannot. Piles too flat
+  /// for three height bins on the flank fall back to kRadialBins.
+  kHeightBins,
+  /// Top of the pile in radial bins, height fitted against radius between inner and
+  /// outer fractions of the pile radius (DESIGN.md's first method).
+  kRadialBins,
+};
+
 struct PileMeasureParams {
+  FlankMethod method = FlankMethod::kHeightBins;
   double platform_radius_m = 0.0125;
   unsigned sectors = 8;
-  double inner_fraction = 0.2;  // of the pile radius: the tip is left out
-  double outer_fraction = 0.9;  // and so is the rim
+  double inner_fraction = 0.2;  // kRadialBins: of the pile radius (tip left out)
+  double outer_fraction = 0.9;  // and the rim
+  double low_fraction = 0.2;    // kHeightBins: of the pile height (skirt left out)
+  double high_fraction = 0.8;   // and the tip
   double bin_width_m = 0.0;     // 0: two mean radii
   double density_cube_m = 0.005;
 };
 
-/// Spheres on the platform: centre above the platform top, within its radius.
-std::vector<PileSphere> spheres_on_platform(const std::vector<PileSphere>& all, double platform_radius_m);
+/// Spheres on the platform: centre above the platform top, within its radius, and
+/// linked to the platform top through a chain of touching spheres (gaps up to
+/// `gap_fraction` of the smaller radius count as touching), so grains still in the
+/// air are left out of a particle file's pile.
+std::vector<PileSphere> spheres_on_platform(const std::vector<PileSphere>& all, double platform_radius_m,
+                                            double gap_fraction = 0.02);
 
 /// Radius of the pile's base: the platform radius, or less for a pile that does
 /// not cover it.
@@ -36,10 +54,15 @@ struct SectorSurface {
   std::vector<double> radius_m, height_m;  // outermost sphere top in each radial bin
 };
 
-/// The outer surface of the pile in each azimuthal sector.
+/// The outer surface of the pile in each azimuthal sector: the top in radial bins.
 std::vector<SectorSurface> sector_surfaces(const std::vector<PileSphere>& pile, const PileMeasureParams& params);
 
+/// The outer surface of the pile in each azimuthal sector: the outermost sphere
+/// edge in height bins.
+std::vector<SectorSurface> sector_sides(const std::vector<PileSphere>& pile, const PileMeasureParams& params);
+
 struct AngleOfRepose {
+  FlankMethod method = FlankMethod::kHeightBins;  // the one used
   double mean_deg = 0.0;
   double std_deg = 0.0;  // spread over sectors
   std::vector<double> sector_deg;
@@ -47,8 +70,8 @@ struct AngleOfRepose {
   double inner_radius_m = 0.0, outer_radius_m = 0.0;
 };
 
-/// Angle of repose: a line fit of surface height against radius inside the fit
-/// window, in every sector; the mean over sectors and its spread.
+/// Angle of repose: a line fit of the outer surface inside the fit window, in
+/// every sector (see FlankMethod); the mean over sectors and its spread.
 AngleOfRepose angle_of_repose(const std::vector<PileSphere>& pile, const PileMeasureParams& params);
 
 /// Surface profile pooled over sectors: mean outer height per radial bin.
