@@ -36,11 +36,16 @@ TEST(Repose, CohesionlessPileLandsInThePlausibleRange) {
   // No cohesion between grains (Γ = 0), mu_s = 0.5, mu_r = 0.1; the grains keep
   // the thesis's adhesion to the ASA platform, which anchors the first layer as a
   // rough base would (without it they roll off the 6 mm platform: 3 degrees, 72
-  // grains). Frictional spheres with strong rolling friction pile at roughly
-  // 25-40 degrees; this small, still-growing pile scatters more, hence 15-45.
+  // grains on 6 mm). Frictional spheres with strong rolling friction pile at
+  // roughly 25-40 degrees; this small pile scatters more, hence 15-45.
+  // A 10 mm platform: on 6 mm a cohesionless pile is a few grains high and its
+  // angle scatters by +-15 degrees between thread counts.
   const auto r = run_small({{"repose.interactions[0].work_of_adhesion_j_m2", "0"},
                             {"repose.interactions[0].sliding_friction", "0.5"},
-                            {"repose.interactions[1].sliding_friction", "0.5"}});
+                            {"repose.interactions[1].sliding_friction", "0.5"},
+                            {"repose.platform_diameter_m", "0.01"},
+                            {"repose.hopper_side_m", "0.01"},
+                            {"repose.particle_types[0].creation_rate_per_s", "16700"}});
   std::printf("cohesionless small pile: %.1f +- %.1f deg, %llu particles, height %.2f mm, stop %s\n",
               r.repose().angle_of_repose_deg(), r.repose().angle_of_repose_std_deg(),
               static_cast<unsigned long long>(r.repose().pile_particle_count()), r.repose().pile_height_m() * 1e3,

@@ -73,6 +73,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   double next_frame = config.frame_interval_s > 0.0 && !config.output_dir.empty() ? 0.0 : 1e300;
   double settle_end = 1e300;
   double last_mass = 0.0, pile_mass = 0.0;
+  int quiet_windows = 0;
   out.stop = ReposeStop::kMaxTime;
   while (sim.time_s() < config.max_time_s) {
     if (pouring && sim.time_s() >= next_insert) {
@@ -107,8 +108,11 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     if (t >= next_mass_check) {
       next_mass_check += config.mass_window_s;
       resting_pile(sim, r_platform, config.resting_speed_m_s, &pile_mass);
-      // Stopped growing: less than the set fraction gained over a window.
-      if (pouring && last_mass > 0.0 && pile_mass - last_mass < config.mass_change_fraction * pile_mass) {
+      // Stopped growing: less than the set fraction gained over two windows in a
+      // row (one quiet window happens while a small pile is still filling).
+      const bool quiet = last_mass > 0.0 && pile_mass - last_mass < config.mass_change_fraction * pile_mass;
+      quiet_windows = quiet ? quiet_windows + 1 : 0;
+      if (pouring && quiet_windows >= 2) {
         pouring = false;
         out.pour_time_s = t;
         settle_end = t + config.settle_time_s;
