@@ -32,6 +32,7 @@ enable_testing()
 
 add_subdirectory(proto)
 add_subdirectory(server/dem)
+add_subdirectory(server/store)
 add_subdirectory(server/jobs)
 add_subdirectory(client)
 if(SNOWPILE_BUILD_TESTS)

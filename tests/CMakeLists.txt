@@ -4,7 +4,7 @@ include(GoogleTest)
 # One executable per folder; each test gets its folder's label.
 function(snowpile_test_suite name label)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE snowpile_jobs GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE snowpile_jobs snowpile_store GTest::gtest_main)
   # One thread per test: ctest runs two at once on the 2-core CI machine.
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} ENVIRONMENT OMP_NUM_THREADS=1 DISCOVERY_TIMEOUT 60)
 endfunction()

@@ -43,10 +43,14 @@ TEST(ThesisPreset, FirstFiftyMillisecondsAndFirstArrival) {
   std::printf("thesis preset: %.3f s simulated in %.1f s wall (%.3g simulated s per wall hour), %llu steps, dt %.3g s\n",
               o.stats.simulated_time_s, o.wall_time_s, 3600.0 * o.stats.simulated_time_s / o.wall_time_s,
               static_cast<unsigned long long>(o.stats.steps), scene.sim.time_step_s);
-  // Table 3.4: per-type creation rates, within one particle of rate x time.
+  // Table 3.4: per-type creation rates. The hopper fills every insertion interval,
+  // so the count may lag rate x time by what one interval holds, plus one.
   const double rates[] = {11836, 11015, 9952, 9343, 7854};
   const double t = o.pour_time_s;
-  for (int k = 0; k < 5; ++k) EXPECT_NEAR(static_cast<double>(o.created_per_type[k]), rates[k] * t, 1.0 + 1e-4 * rates[k] * t);
+  for (int k = 0; k < 5; ++k) {
+    const double lag = 1.0 + rates[k] * (scene.insertion_interval_s + 2.0 * scene.sim.time_step_s);
+    EXPECT_NEAR(static_cast<double>(o.created_per_type[k]), rates[k] * t, lag) << "type " << k;
+  }
   // First arrival speed: what drag predicts for that particle's size and fall height.
   ASSERT_GT(o.first_arrival_time_s, 0.0);
   const double expected = fall_speed(o.first_arrival_radius_m, 0.03 - o.first_arrival_radius_m);

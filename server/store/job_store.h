@@ -1,0 +1,85 @@
+#pragma once
+/// Jobs, sweeps, results, progress and per-job log lines in one SQLite file, with a
+/// versioned schema (DESIGN.md, "The service"). Specs and results are stored as
+/// their protobuf JSON; the columns sweeps filter and plot on are copied out.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "server/store/database.h"
+
+namespace snowpile::store {
+
+enum class JobState { kQueued, kRunning, kSucceeded, kFailed, kCancelled };
+
+const char* to_string(JobState state);
+JobState job_state_from(const std::string& text);
+
+struct JobRecord {
+  int64_t id = 0;
+  std::optional<int64_t> sweep_id;
+  std::string kind;
+  JobState state = JobState::kQueued;
+  int64_t priority = 0;
+  std::string spec_json;   // canonical
+  std::string spec_hash;   // of the canonical spec
+  std::string core_version;
+  std::string axis_values_json;  // this job's values of its sweep's axes
+  double created_at = 0.0, started_at = 0.0, finished_at = 0.0;  // unix seconds
+  std::string error;
+};
+
+struct ResultRecord {
+  std::string result_json;
+  std::optional<double> angle_of_repose_deg, pile_mass_kg, bulk_density_kg_m3;
+  double wall_time_s = 0.0;
+};
+
+struct ProgressRecord {
+  double simulated_time_s = 0.0, fraction = 0.0, pile_mass_kg = 0.0, steps_per_s = 0.0;
+  int64_t particles = 0;
+  double updated_at = 0.0;
+};
+
+struct JobFilter {
+  std::optional<JobState> state;
+  std::optional<int64_t> sweep_id;
+  std::string kind;  // empty: any
+  int64_t limit = 100;
+  int64_t after_id = 0;  // paging: ids greater than this
+};
+
+class JobStore {
+ public:
+  static constexpr int kSchemaVersion = 1;
+
+  /// Opens the store and brings its schema up to kSchemaVersion.
+  explicit JobStore(const std::string& path);
+
+  int schema_version();
+  int64_t insert_sweep(const std::string& base_spec_json, const std::string& axes_json);
+  int64_t insert_job(const JobRecord& job);
+  std::optional<JobRecord> job(int64_t id);
+  std::vector<JobRecord> jobs(const JobFilter& filter);
+  /// Sets the state; stamps started_at / finished_at as the state implies.
+  void set_state(int64_t id, JobState state, const std::string& error = "");
+  void save_result(int64_t id, const ResultRecord& result);
+  std::optional<ResultRecord> result(int64_t id);
+  void save_progress(int64_t id, const ProgressRecord& progress);
+  std::optional<ProgressRecord> progress(int64_t id);
+  void append_log(int64_t id, const std::string& level, const std::string& message);
+  std::vector<std::string> log(int64_t id);
+  /// A succeeded job with this canonical spec hash and core version, if any.
+  std::optional<int64_t> find_succeeded(const std::string& spec_hash, const std::string& core_version);
+  /// Jobs left RUNNING by a daemon that stopped: queued again, and their logs say so.
+  std::vector<int64_t> requeue_interrupted();
+  /// PRAGMA integrity_check == "ok".
+  bool integrity_ok();
+
+ private:
+  void migrate();
+  Database db_;
+};
+
+}  // namespace snowpile::store

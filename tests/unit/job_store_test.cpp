@@ -1,0 +1,124 @@
+// The SQLite job store on a temporary database file.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "server/store/job_store.h"
+
+using namespace snowpile::store;
+
+namespace {
+class TempDb : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("snowpile_store_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string path() const { return (dir_ / "jobs.db").string(); }
+  std::filesystem::path dir_;
+};
+
+JobRecord job(const std::string& kind, const std::string& hash) {
+  JobRecord j;
+  j.kind = kind;
+  j.spec_json = R"({"impact":{}})";
+  j.spec_hash = hash;
+  j.core_version = "0.1.0";
+  return j;
+}
+}  // namespace
+
+TEST_F(TempDb, SchemaIsCreatedOnceAndDataSurvivesReopening) {
+  int64_t id;
+  {
+    JobStore store(path());
+    EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
+    id = store.insert_job(job("impact", "h1"));
+  }
+  JobStore again(path());
+  EXPECT_EQ(again.schema_version(), JobStore::kSchemaVersion);
+  ASSERT_TRUE(again.job(id).has_value());
+  EXPECT_EQ(again.job(id)->spec_hash, "h1");
+  EXPECT_TRUE(again.integrity_ok());
+}
+
+TEST_F(TempDb, LifecycleStampsTimesAndKeepsResultsProgressAndLog) {
+  JobStore store(path());
+  const int64_t id = store.insert_job(job("repose", "h"));
+  EXPECT_EQ(store.job(id)->state, JobState::kQueued);
+  store.set_state(id, JobState::kRunning);
+  EXPECT_GT(store.job(id)->started_at, 0.0);
+  store.save_progress(id, {0.1, 0.5, 0.0, 1e5, 1234, 0.0});
+  EXPECT_EQ(store.progress(id)->particles, 1234);
+  store.append_log(id, "info", "started");
+  store.save_result(id, {R"({"repose":{}})", 37.2, 1e-4, std::nullopt, 12.5});
+  store.set_state(id, JobState::kSucceeded);
+  const auto j = store.job(id);
+  EXPECT_EQ(j->state, JobState::kSucceeded);
+  EXPECT_GE(j->finished_at, j->started_at);
+  const auto r = store.result(id);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_DOUBLE_EQ(*r->angle_of_repose_deg, 37.2);
+  EXPECT_FALSE(r->bulk_density_kg_m3.has_value());
+  EXPECT_EQ(store.log(id), std::vector<std::string>{"info: started"});
+  EXPECT_EQ(store.find_succeeded("h", "0.1.0"), id);
+  EXPECT_FALSE(store.find_succeeded("h", "0.2.0").has_value());
+}
+
+TEST_F(TempDb, ListFiltersByStateSweepKindAndPages) {
+  JobStore store(path());
+  const int64_t sweep = store.insert_sweep("{}", R"([{"path":"repose.fall_height_m"}])");
+  for (int i = 0; i < 5; ++i) {
+    auto j = job(i % 2 ? "impact" : "repose", "h" + std::to_string(i));
+    if (i < 3) j.sweep_id = sweep;
+    store.insert_job(j);
+  }
+  EXPECT_EQ(store.jobs({}).size(), 5u);
+  JobFilter by_sweep;
+  by_sweep.sweep_id = sweep;
+  EXPECT_EQ(store.jobs(by_sweep).size(), 3u);
+  JobFilter by_kind;
+  by_kind.kind = "impact";
+  EXPECT_EQ(store.jobs(by_kind).size(), 2u);
+  JobFilter page;
+  page.limit = 2;
+  const auto first = store.jobs(page);
+  ASSERT_EQ(first.size(), 2u);
+  page.after_id = first.back().id;
+  EXPECT_EQ(store.jobs(page).front().id, first.back().id + 1);
+  store.set_state(first[0].id, JobState::kFailed, "boom");
+  JobFilter failed;
+  failed.state = JobState::kFailed;
+  ASSERT_EQ(store.jobs(failed).size(), 1u);
+  EXPECT_EQ(store.jobs(failed)[0].error, "boom");
+}
+
+TEST_F(TempDb, InterruptedJobsAreQueuedAgainAndSaySo) {
+  JobStore store(path());
+  const int64_t a = store.insert_job(job("impact", "a"));
+  const int64_t b = store.insert_job(job("impact", "b"));
+  store.set_state(a, JobState::kRunning);
+  store.set_state(b, JobState::kSucceeded);
+  EXPECT_EQ(store.requeue_interrupted(), std::vector<int64_t>{a});
+  EXPECT_EQ(store.job(a)->state, JobState::kQueued);
+  EXPECT_EQ(store.job(b)->state, JobState::kSucceeded);
+  ASSERT_EQ(store.log(a).size(), 1u);
+  EXPECT_NE(store.log(a)[0].find("queued again"), std::string::npos);
+}
+
+TEST_F(TempDb, ANewerSchemaIsRefusedAndLeftUntouched) {
+  { JobStore store(path()); }
+  {
+    Database db(path());
+    db.exec("UPDATE schema_version SET version = 99");
+  }
+  EXPECT_THROW(JobStore store(path()), StoreError);
+  Database db(path());
+  auto s = db.prepare("SELECT version FROM schema_version");
+  ASSERT_TRUE(s.step());
+  EXPECT_EQ(s.column_int(0), 99);
+}
