@@ -118,6 +118,7 @@ JobState job_state_from(const std::string& text) {
 JobStore::JobStore(const std::string& path) : db_(path) { migrate(); }
 
 int JobStore::schema_version() {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare("SELECT version FROM schema_version");
   return s.step() ? static_cast<int>(s.column_int(0)) : 0;
 }
@@ -137,6 +138,7 @@ void JobStore::migrate() {
 }
 
 int64_t JobStore::insert_sweep(const std::string& base_spec_json, const std::string& axes_json) {
+  std::lock_guard lock(mutex_);
   db_.prepare("INSERT INTO sweeps(created_at, base_spec_json, axes_json) VALUES (?1, ?2, ?3)")
       .bind(1, now_s())
       .bind(2, base_spec_json)
@@ -146,6 +148,7 @@ int64_t JobStore::insert_sweep(const std::string& base_spec_json, const std::str
 }
 
 int64_t JobStore::insert_job(const JobRecord& job) {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare(
       "INSERT INTO jobs(sweep_id, kind, state, priority, spec_json, spec_hash, core_version, axis_values_json, "
       "created_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)");
@@ -164,6 +167,7 @@ int64_t JobStore::insert_job(const JobRecord& job) {
 }
 
 std::optional<JobRecord> JobStore::job(int64_t id) {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare(std::string("SELECT ") + kJobColumns + " FROM jobs WHERE id = ?1");
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
@@ -171,6 +175,7 @@ std::optional<JobRecord> JobStore::job(int64_t id) {
 }
 
 std::vector<JobRecord> JobStore::jobs(const JobFilter& f) {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare(std::string("SELECT ") + kJobColumns +
                        " FROM jobs WHERE id > ?1 AND (?2 IS NULL OR state = ?2) AND (?3 IS NULL OR sweep_id = ?3)"
                        " AND (?4 = '' OR kind = ?4) ORDER BY id LIMIT ?5");
@@ -186,6 +191,7 @@ std::vector<JobRecord> JobStore::jobs(const JobFilter& f) {
 }
 
 void JobStore::set_state(int64_t id, JobState state, const std::string& error) {
+  std::lock_guard lock(mutex_);
   const char* stamp = state == JobState::kRunning ? ", started_at = ?3"
                       : state == JobState::kQueued ? ""
                                                    : ", finished_at = ?3";
@@ -196,6 +202,7 @@ void JobStore::set_state(int64_t id, JobState state, const std::string& error) {
 }
 
 void JobStore::save_result(int64_t id, const ResultRecord& r) {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare(
       "INSERT OR REPLACE INTO results(job_id, result_json, angle_of_repose_deg, pile_mass_kg, bulk_density_kg_m3, "
       "wall_time_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
@@ -207,6 +214,7 @@ void JobStore::save_result(int64_t id, const ResultRecord& r) {
 }
 
 std::optional<ResultRecord> JobStore::result(int64_t id) {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare(
       "SELECT result_json, angle_of_repose_deg, pile_mass_kg, bulk_density_kg_m3, wall_time_s FROM results "
       "WHERE job_id = ?1");
@@ -217,6 +225,7 @@ std::optional<ResultRecord> JobStore::result(int64_t id) {
 }
 
 void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
+  std::lock_guard lock(mutex_);
   db_.prepare(
          "INSERT OR REPLACE INTO progress(job_id, simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, "
          "updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
@@ -231,6 +240,7 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
 }
 
 std::optional<ProgressRecord> JobStore::progress(int64_t id) {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare(
       "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at FROM progress "
       "WHERE job_id = ?1");
@@ -247,6 +257,7 @@ std::optional<ProgressRecord> JobStore::progress(int64_t id) {
 }
 
 void JobStore::append_log(int64_t id, const std::string& level, const std::string& message) {
+  std::lock_guard lock(mutex_);
   db_.prepare("INSERT INTO job_log(job_id, at, level, message) VALUES (?1, ?2, ?3, ?4)")
       .bind(1, id)
       .bind(2, now_s())
@@ -256,6 +267,7 @@ void JobStore::append_log(int64_t id, const std::string& level, const std::strin
 }
 
 std::vector<std::string> JobStore::log(int64_t id) {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare("SELECT level, message FROM job_log WHERE job_id = ?1 ORDER BY id");
   s.bind(1, id);
   std::vector<std::string> out;
@@ -264,6 +276,7 @@ std::vector<std::string> JobStore::log(int64_t id) {
 }
 
 std::optional<int64_t> JobStore::find_succeeded(const std::string& spec_hash, const std::string& core_version) {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare(
       "SELECT id FROM jobs WHERE spec_hash = ?1 AND core_version = ?2 AND state = 'SUCCEEDED' ORDER BY id LIMIT 1");
   s.bind(1, spec_hash).bind(2, core_version);
@@ -272,6 +285,7 @@ std::optional<int64_t> JobStore::find_succeeded(const std::string& spec_hash, co
 }
 
 std::vector<int64_t> JobStore::requeue_interrupted() {
+  std::lock_guard lock(mutex_);
   std::vector<int64_t> ids;
   db_.transaction([&] {
     auto s = db_.prepare("SELECT id FROM jobs WHERE state = 'RUNNING' ORDER BY id");
@@ -285,6 +299,7 @@ std::vector<int64_t> JobStore::requeue_interrupted() {
 }
 
 bool JobStore::integrity_ok() {
+  std::lock_guard lock(mutex_);
   auto s = db_.prepare("PRAGMA integrity_check");
   return s.step() && s.column_text(0) == "ok";
 }

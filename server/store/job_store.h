@@ -2,7 +2,9 @@
 /// Jobs, sweeps, results, progress and per-job log lines in one SQLite file, with a
 /// versioned schema (DESIGN.md, "The service"). Specs and results are stored as
 /// their protobuf JSON; the columns sweeps filter and plot on are copied out.
+/// Safe to share between threads: one connection, one writer at a time.
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -79,6 +81,7 @@ class JobStore {
 
  private:
   void migrate();
+  std::recursive_mutex mutex_;  // serializes the connection (transactions included)
   Database db_;
 };
 

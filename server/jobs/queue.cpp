@@ -1,0 +1,224 @@
+#include "server/jobs/queue.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "server/dem/simulation.h"
+#include "server/jobs/run.h"
+#include "server/jobs/spec.h"
+
+namespace snowpile::jobs {
+
+std::string spec_hash(const std::string& canonical_json, const std::string& core_version) {
+  // FNV-1a, 64 bit: an identity key, not a security boundary.
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const std::string& s) {
+    for (unsigned char c : s) {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+  };
+  mix(canonical_json);
+  mix("|");
+  mix(core_version);
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
+  return text;
+}
+
+JobQueue::JobQueue(store::JobStore& store, QueueOptions options) : store_(store), options_(std::move(options)) {
+  for (int64_t id : store_.requeue_interrupted()) (void)id;
+  store::JobFilter queued;
+  queued.state = store::JobState::kQueued;
+  queued.limit = 1 << 30;
+  for (const auto& j : store_.jobs(queued)) pending_.push({j.priority, j.id});
+  for (int i = 0; i < std::max(1, options_.workers); ++i) threads_.emplace_back([this] { worker(); });
+}
+
+JobQueue::~JobQueue() { shutdown(); }
+
+SubmitOutcome JobQueue::submit(const v1::JobSpec& spec, int64_t priority, bool rerun,
+                               std::optional<int64_t> sweep_id, const std::string& axis_values_json) {
+  const v1::JobSpec canonical = canonicalize(spec);
+  v1::JobSpec identity = canonical;
+  identity.clear_name();  // free text is not part of the identity
+  const std::string json = to_json(canonical);
+  const std::string hash = spec_hash(to_json(identity), SNOWPILE_CORE_VERSION);
+  if (!rerun) {
+    if (auto done = store_.find_succeeded(hash, SNOWPILE_CORE_VERSION)) return {*done, true};
+  }
+  store::JobRecord record;
+  const auto* kind = canonical.GetDescriptor()->FindFieldByNumber(canonical.kind_case());
+  record.kind = kind ? kind->name() : "";
+  record.priority = priority;
+  record.spec_json = json;
+  record.spec_hash = hash;
+  record.core_version = SNOWPILE_CORE_VERSION;
+  record.sweep_id = sweep_id;
+  record.axis_values_json = axis_values_json;
+  const int64_t id = store_.insert_job(record);
+  {
+    std::lock_guard lock(mutex_);
+    pending_.push({priority, id});
+  }
+  wake_.notify_one();
+  return {id, false};
+}
+
+bool JobQueue::cancel(int64_t id) {
+  std::lock_guard lock(mutex_);
+  if (auto it = running_.find(id); it != running_.end()) {
+    it->second->store(true);
+    return true;
+  }
+  const auto job = store_.job(id);
+  if (!job || job->state != store::JobState::kQueued) return false;
+  store_.set_state(id, store::JobState::kCancelled, "cancelled before it started");
+  JobEvent e;
+  e.job_id = id;
+  e.state = store::JobState::kCancelled;
+  e.final = true;
+  for (const auto& [token, sub] : subscribers_) {
+    if (sub.first == id) sub.second(e);
+  }
+  return true;
+}
+
+uint64_t JobQueue::subscribe(int64_t job_id, Subscriber subscriber) {
+  std::lock_guard lock(mutex_);
+  subscribers_[next_token_] = {job_id, std::move(subscriber)};
+  return next_token_++;
+}
+
+void JobQueue::unsubscribe(uint64_t token) {
+  std::lock_guard lock(mutex_);
+  subscribers_.erase(token);
+}
+
+void JobQueue::publish(const JobEvent& event) {
+  std::lock_guard lock(mutex_);
+  for (const auto& [token, sub] : subscribers_) {
+    if (sub.first == event.job_id) sub.second(event);
+  }
+}
+
+void JobQueue::shutdown() {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_ && threads_.empty()) return;
+    stopping_ = true;
+    for (auto& [id, token] : running_) token->store(true);
+  }
+  wake_.notify_all();
+  for (auto& t : threads_) t.join();
+  threads_.clear();
+}
+
+void JobQueue::worker() {
+  for (;;) {
+    int64_t id;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return stopping_ || !pending_.empty(); });
+      if (stopping_) return;
+      id = pending_.top().id;
+      pending_.pop();
+    }
+    run_one(id);
+  }
+}
+
+namespace {
+
+class StoreObserver : public dem::ProgressObserver {
+ public:
+  StoreObserver(store::JobStore& store, int64_t id, double interval_s, std::function<void(const dem::Progress&)> fan_out)
+      : store_(store), id_(id), interval_s_(interval_s), fan_out_(std::move(fan_out)) {}
+  void on_progress(const dem::Progress& p) override {
+    fan_out_(p);
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last_).count() < interval_s_) return;
+    last_ = now;
+    store_.save_progress(id_, {p.simulated_time_s, p.fraction, p.pile_mass_kg, p.steps_per_s,
+                               static_cast<int64_t>(p.particles), 0.0});
+  }
+
+ private:
+  store::JobStore& store_;
+  int64_t id_;
+  double interval_s_;
+  std::function<void(const dem::Progress&)> fan_out_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+}  // namespace
+
+void JobQueue::run_one(int64_t id) {
+  auto token = std::make_shared<std::atomic<bool>>(false);
+  {
+    std::lock_guard lock(mutex_);
+    const auto job = store_.job(id);
+    if (!job || job->state != store::JobState::kQueued) return;  // cancelled meanwhile
+    running_[id] = token;
+    store_.set_state(id, store::JobState::kRunning);
+  }
+  store_.append_log(id, "info", "started");
+  JobEvent event;
+  event.job_id = id;
+  event.state = store::JobState::kRunning;
+  StoreObserver observer(store_, id, options_.progress_interval_s, [&](const dem::Progress& p) {
+    JobEvent e = event;
+    e.progress = p;
+    publish(e);
+  });
+  dem::RunControl control;
+  control.cancel = token.get();
+  control.observer = &observer;
+  control.report_interval_s = std::min(0.5, options_.progress_interval_s);
+  store::JobState final_state = store::JobState::kSucceeded;
+  std::string error;
+  try {
+    const auto record = store_.job(id);
+    const v1::JobSpec spec = parse_spec_json(record->spec_json);
+    std::string out_dir;
+    if (!options_.output_root.empty()) out_dir = (std::filesystem::path(options_.output_root) / std::to_string(id)).string();
+    const v1::JobResult result = run_job(spec, control, out_dir);
+    store::ResultRecord r;
+    r.result_json = to_json(result);
+    if (result.has_repose()) {
+      r.angle_of_repose_deg = result.repose().angle_of_repose_deg();
+      r.pile_mass_kg = result.repose().pile_mass_kg();
+      r.bulk_density_kg_m3 = result.repose().bulk_density_kg_m3();
+    }
+    r.wall_time_s = result.stats().wall_time_s();
+    store_.save_result(id, r);
+  } catch (const dem::Cancelled&) {
+    final_state = store::JobState::kCancelled;
+    error = "cancelled";
+  } catch (const SpecError& e) {
+    final_state = store::JobState::kFailed;
+    error = std::string("invalid spec: ") + e.what();
+  } catch (const dem::NumericalFault& e) {
+    final_state = store::JobState::kFailed;
+    error = std::string("numerical fault: ") + e.what();
+  } catch (const std::exception& e) {
+    final_state = store::JobState::kFailed;
+    error = e.what();
+  }
+  bool requeue = false;
+  {
+    std::lock_guard lock(mutex_);
+    running_.erase(id);
+    // Cancelled by shutdown, not by a user: it runs again after a restart.
+    requeue = final_state == store::JobState::kCancelled && stopping_;
+  }
+  store_.set_state(id, requeue ? store::JobState::kQueued : final_state, requeue ? "" : error);
+  store_.append_log(id, final_state == store::JobState::kSucceeded ? "info" : "warn",
+                    requeue ? "interrupted by shutdown; queued again" : (error.empty() ? "succeeded" : error));
+  event.state = requeue ? store::JobState::kQueued : final_state;
+  event.final = true;
+  publish(event);
+}
+
+}  // namespace snowpile::jobs
