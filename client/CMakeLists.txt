@@ -1,2 +1,2 @@
-add_executable(snowpile main.cpp progress_bar.cpp)
-target_link_libraries(snowpile PRIVATE snowpile_jobs CLI11::CLI11)
+add_executable(snowpile main.cpp progress_bar.cpp remote.cpp)
+target_link_libraries(snowpile PRIVATE snowpile_jobs snowpile_service_proto CLI11::CLI11)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include <google/protobuf/descriptor.h>
 
 #include "client/progress_bar.h"
+#include "client/remote.h"
 #include "server/dem/io/particles_io.h"
 #include "server/dem/metrics/pile.h"
 #include "server/dem/simulation.h"
@@ -87,9 +89,10 @@ void print_human(const snowpile::v1::JobSpec& spec, const snowpile::v1::JobResul
   for (const auto& w : result.warnings()) std::fprintf(stderr, "warning: %s\n", w.c_str());
 }
 
-int run_command(const std::string& kind, const std::string& spec_file, const std::string& preset,
-                const std::vector<std::string>& sets, bool json, bool print_spec, bool quiet,
-                const std::string& output_dir) {
+// The spec from a file or a preset, with --set overrides applied; `kind`, when
+// given, must match the spec's kind.
+snowpile::v1::JobSpec load_spec(const std::string& kind, const std::string& spec_file, const std::string& preset,
+                                const std::vector<std::string>& sets) {
   std::string text;
   if (!spec_file.empty()) {
     text = read_file(spec_file);
@@ -105,7 +108,7 @@ int run_command(const std::string& kind, const std::string& spec_file, const std
     text = it->second;
   }
   auto spec = snowpile::jobs::parse_spec_json(text);
-  if (kind_name(spec) != kind) {
+  if (!kind.empty() && kind_name(spec) != kind) {
     throw SpecError("kind", "the spec is a '" + kind_name(spec) + "' job, not '" + kind + "'");
   }
   for (const auto& s : sets) {
@@ -114,6 +117,13 @@ int run_command(const std::string& kind, const std::string& spec_file, const std
     const std::string err = snowpile::jobs::set_field(spec, s.substr(0, eq), s.substr(eq + 1));
     if (!err.empty()) throw SpecError(s.substr(0, eq), err);
   }
+  return spec;
+}
+
+int run_command(const std::string& kind, const std::string& spec_file, const std::string& preset,
+                const std::vector<std::string>& sets, bool json, bool print_spec, bool quiet,
+                const std::string& output_dir) {
+  const auto spec = load_spec(kind, spec_file, preset, sets);
   const auto canonical = snowpile::jobs::canonicalize(spec);
   if (print_spec) {
     std::printf("%s\n", snowpile::jobs::to_json(canonical, true).c_str());
@@ -202,7 +212,8 @@ int main(int argc, char** argv) {
       "  snowpile run impact --set impact.restitution=0.6 --json\n"
       "  snowpile run pulloff --set pulloff.contact.jkr_detachment=JKR_DETACH_MAX_TENSION\n"
       "  snowpile run impact --print-spec                      every field with its default\n"
-      "  snowpile presets                                      shipped presets"};
+      "  snowpile presets                                      shipped presets\n"
+      "  snowpiled & snowpile submit --preset quick --watch    the same through the daemon"};
   app.require_subcommand(1);
 
   auto* run = app.add_subcommand("run", "run one job in this process and print its result");
@@ -245,6 +256,50 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("version", "print the core version");
 
+  // Service commands: a gRPC client of snowpiled.
+  snowpile::client::Remote remote;
+  if (const char* env = std::getenv("SNOWPILE_SERVER"); env && *env) remote.server = env;
+  if (const char* env = std::getenv("SNOWPILE_TOKEN"); env && *env) remote.token = env;
+  auto add_remote = [&](CLI::App* cmd) {
+    cmd->add_option("--server", remote.server, "daemon address (default 127.0.0.1:50051 or $SNOWPILE_SERVER)");
+    cmd->add_option("--token", remote.token, "bearer token (default $SNOWPILE_TOKEN)");
+    cmd->add_flag("--json", remote.json, "protobuf JSON output");
+  };
+  auto* submit = app.add_subcommand("submit", "submit a job to the daemon; prints its id");
+  std::string submit_file, submit_preset;
+  std::vector<std::string> submit_sets;
+  int64_t priority = 0;
+  bool rerun = false, submit_watch = false;
+  submit->add_option("file", submit_file, "scene file: protobuf JSON of JobSpec");
+  submit->add_option("--preset", submit_preset, "a shipped preset instead of a file");
+  submit->add_option("--set", submit_sets, "override a field: PATH=VALUE")->type_name("PATH=VALUE");
+  submit->add_option("--priority", priority, "higher runs first (default 0)");
+  submit->add_flag("--rerun", rerun, "run even if an identical spec already succeeded");
+  submit->add_flag("--watch", submit_watch, "then watch it to the end");
+  add_remote(submit);
+  int64_t job_id = 0;
+  auto* status = app.add_subcommand("status", "a job's state and progress");
+  status->add_option("id", job_id, "job id")->required();
+  add_remote(status);
+  auto* watch = app.add_subcommand("watch", "follow a job to its end (progress bar; --json streams events)");
+  watch->add_option("id", job_id, "job id")->required();
+  add_remote(watch);
+  auto* result = app.add_subcommand("result", "a finished job's result (JSON, or --csv)");
+  bool csv = false;
+  result->add_option("id", job_id, "job id")->required();
+  result->add_flag("--csv", csv, "one header line and one row");
+  add_remote(result);
+  auto* cancel = app.add_subcommand("cancel", "cancel a queued or running job");
+  cancel->add_option("id", job_id, "job id")->required();
+  add_remote(cancel);
+  auto* jobs_cmd = app.add_subcommand("jobs", "list jobs");
+  std::string state_filter, kind_filter;
+  int64_t sweep_filter = 0;
+  jobs_cmd->add_option("--state", state_filter, "QUEUED, RUNNING, SUCCEEDED, FAILED or CANCELLED");
+  jobs_cmd->add_option("--kind", kind_filter, "repose, impact or pulloff");
+  jobs_cmd->add_option("--sweep", sweep_filter, "sweep id");
+  add_remote(jobs_cmd);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -275,6 +330,16 @@ int main(int argc, char** argv) {
       }
       return kExitOk;
     }
+    if (app.got_subcommand("submit")) {
+      if (submit_file.empty() && submit_preset.empty()) throw SpecError("file", "give a scene file or --preset NAME");
+      const auto spec = load_spec("", submit_file, submit_preset, submit_sets);
+      return snowpile::client::submit(remote, spec, priority, rerun, submit_watch);
+    }
+    if (app.got_subcommand("status")) return snowpile::client::status(remote, job_id);
+    if (app.got_subcommand("watch")) return snowpile::client::watch(remote, job_id);
+    if (app.got_subcommand("result")) return snowpile::client::result(remote, job_id, csv);
+    if (app.got_subcommand("cancel")) return snowpile::client::cancel(remote, job_id);
+    if (app.got_subcommand("jobs")) return snowpile::client::list(remote, state_filter, sweep_filter, kind_filter);
     if (app.got_subcommand("measure")) {
       return measure_command(measure_file, platform_diameter, particle_density, sectors, inner, outer,
                              method == "radial", measure_json);

@@ -10,3 +10,15 @@ target_include_directories(snowpile_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 protobuf_generate(TARGET snowpile_proto LANGUAGE cpp
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(snowpile_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The service: messages and gRPC stubs, kept apart so the DEM core and the jobs
+# layer never link gRPC.
+add_library(snowpile_service_proto STATIC snowpile/v1/service.proto)
+target_link_libraries(snowpile_service_proto PUBLIC snowpile_proto PkgConfig::GRPCPP)
+target_include_directories(snowpile_service_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+protobuf_generate(TARGET snowpile_service_proto LANGUAGE cpp
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+protobuf_generate(TARGET snowpile_service_proto LANGUAGE grpc
+  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+  PLUGIN "protoc-gen-grpc=${GRPC_CPP_PLUGIN}"
+  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR})

@@ -18,3 +18,8 @@ snowpile_test_suite(validation_tests validation ${validation_sources})
 snowpile_test_suite(slow_tests slow ${CMAKE_CURRENT_SOURCE_DIR}/validation/thesis_preset_test.cpp)
 
 add_subdirectory(e2e)
+
+# The real daemon on a free loopback port, driven by the CLI and by grpcio.
+add_test(NAME DaemonCli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/daemon_cli_test.sh
+         $<TARGET_FILE:snowpiled> $<TARGET_FILE:snowpile>)
+set_tests_properties(DaemonCli PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT OMP_NUM_THREADS=1)

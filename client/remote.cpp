@@ -1,0 +1,205 @@
+#include "client/remote.h"
+
+#include <grpcpp/grpcpp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+
+#include "client/progress_bar.h"
+#include "server/jobs/spec.h"
+#include "snowpile/v1/service.grpc.pb.h"
+
+namespace snowpile::client {
+
+namespace {
+
+constexpr int kOk = 0, kBadInput = 2, kUnreachable = 3, kJobFailed = 4;
+
+std::unique_ptr<v1::Snowpile::Stub> stub(const Remote& r) {
+  return v1::Snowpile::NewStub(grpc::CreateChannel(r.server, grpc::InsecureChannelCredentials()));
+}
+
+void prepare(grpc::ClientContext& ctx, const Remote& r, int deadline_s = 30) {
+  if (!r.token.empty()) ctx.AddMetadata("authorization", "Bearer " + r.token);
+  if (deadline_s > 0) ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(deadline_s));
+}
+
+int fail(const Remote& r, const grpc::Status& s) {
+  std::fprintf(stderr, "snowpile: %s: %s\n", r.server.c_str(), s.error_message().c_str());
+  switch (s.error_code()) {
+    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return kUnreachable;
+    case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::NOT_FOUND: return kBadInput;
+    default: return kJobFailed;
+  }
+}
+
+int exit_for(v1::JobState s) { return s == v1::FAILED || s == v1::CANCELLED ? kJobFailed : kOk; }
+
+}  // namespace
+
+int submit(const Remote& r, const v1::JobSpec& spec, int64_t priority, bool rerun, bool then_watch) {
+  v1::SubmitJobRequest req;
+  *req.mutable_spec() = spec;
+  req.set_priority(priority);
+  req.set_rerun(rerun);
+  v1::SubmitJobResponse resp;
+  grpc::ClientContext ctx;
+  prepare(ctx, r);
+  const auto s = stub(r)->SubmitJob(&ctx, req, &resp);
+  if (!s.ok()) return fail(r, s);
+  if (r.json) {
+    std::printf("%s\n", jobs::to_json(resp).c_str());
+  } else {
+    std::printf("job %lld%s\n", static_cast<long long>(resp.job_id()), resp.from_store() ? " (answered from the store)" : "");
+  }
+  return then_watch ? watch(r, resp.job_id()) : kOk;
+}
+
+int status(const Remote& r, int64_t id) {
+  v1::GetJobRequest req;
+  req.set_job_id(id);
+  v1::Job job;
+  grpc::ClientContext ctx;
+  prepare(ctx, r);
+  const auto s = stub(r)->GetJob(&ctx, req, &job);
+  if (!s.ok()) return fail(r, s);
+  if (r.json) {
+    job.clear_result();
+    std::printf("%s\n", jobs::to_json(job, true).c_str());
+  } else {
+    std::printf("job %lld %s %s %.0f%%%s%s\n", static_cast<long long>(job.id()), job.kind().c_str(),
+                v1::JobState_Name(job.state()).c_str(), 100.0 * job.progress().fraction(),
+                job.error().empty() ? "" : "  error: ", job.error().c_str());
+  }
+  return exit_for(job.state());
+}
+
+int watch(const Remote& r, int64_t id) {
+  v1::WatchJobRequest req;
+  req.set_job_id(id);
+  grpc::ClientContext ctx;
+  prepare(ctx, r, 0);
+  auto reader = stub(r)->WatchJob(&ctx, req);
+  v1::JobEvent e;
+  ProgressBar bar(stderr);
+  const bool tty = isatty(STDERR_FILENO);
+  v1::JobState last = v1::JOB_STATE_UNSPECIFIED;
+  while (reader->Read(&e)) {
+    last = e.state();
+    if (r.json) {
+      std::printf("%s\n", jobs::to_json(e).c_str());
+      std::fflush(stdout);
+    } else if (tty && e.state() == v1::RUNNING) {
+      dem::Progress p;
+      p.simulated_time_s = e.progress().simulated_time_s();
+      p.fraction = e.progress().fraction();
+      p.particles = static_cast<uint32_t>(e.progress().particles());
+      p.pile_mass_kg = e.progress().pile_mass_kg();
+      p.steps_per_s = e.progress().steps_per_s();
+      bar.on_progress(p);
+    }
+    if (e.final()) break;
+  }
+  const auto s = reader->Finish();
+  bar.finish();
+  if (!s.ok()) return fail(r, s);
+  if (!r.json) std::printf("job %lld %s\n", static_cast<long long>(id), v1::JobState_Name(last).c_str());
+  return exit_for(last);
+}
+
+int result(const Remote& r, int64_t id, bool csv) {
+  v1::GetJobRequest req;
+  req.set_job_id(id);
+  v1::Job job;
+  grpc::ClientContext ctx;
+  prepare(ctx, r);
+  const auto s = stub(r)->GetJob(&ctx, req, &job);
+  if (!s.ok()) return fail(r, s);
+  if (job.state() != v1::SUCCEEDED) {
+    std::fprintf(stderr, "snowpile: job %lld is %s%s%s\n", static_cast<long long>(id),
+                 v1::JobState_Name(job.state()).c_str(), job.error().empty() ? "" : ": ", job.error().c_str());
+    return job.state() == v1::FAILED || job.state() == v1::CANCELLED ? kJobFailed : kBadInput;
+  }
+  if (csv) {
+    // One header line and one row: the result's scalar fields, proto names.
+    const auto& res = job.result();
+    const google::protobuf::Message* kind = nullptr;
+    if (res.has_repose()) kind = &res.repose();
+    else if (res.has_impact()) kind = &res.impact();
+    else if (res.has_pulloff()) kind = &res.pulloff();
+    std::string header = "job_id", row = std::to_string(id);
+    auto add = [&](const google::protobuf::Message& m) {
+      const auto* d = m.GetDescriptor();
+      const auto* refl = m.GetReflection();
+      for (int i = 0; i < d->field_count(); ++i) {
+        const auto* f = d->field(i);
+        if (f->is_repeated() || f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE) continue;
+        header += "," + f->name();
+        char text[64];
+        switch (f->cpp_type()) {
+          case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE: std::snprintf(text, sizeof text, "%.9g", refl->GetDouble(m, f)); break;
+          case google::protobuf::FieldDescriptor::CPPTYPE_UINT64: std::snprintf(text, sizeof text, "%llu", static_cast<unsigned long long>(refl->GetUInt64(m, f))); break;
+          case google::protobuf::FieldDescriptor::CPPTYPE_UINT32: std::snprintf(text, sizeof text, "%u", refl->GetUInt32(m, f)); break;
+          case google::protobuf::FieldDescriptor::CPPTYPE_BOOL: std::snprintf(text, sizeof text, "%s", refl->GetBool(m, f) ? "true" : "false"); break;
+          case google::protobuf::FieldDescriptor::CPPTYPE_ENUM: std::snprintf(text, sizeof text, "%s", refl->GetEnum(m, f)->name().c_str()); break;
+          case google::protobuf::FieldDescriptor::CPPTYPE_STRING: std::snprintf(text, sizeof text, "%s", refl->GetString(m, f).c_str()); break;
+          default: text[0] = 0;
+        }
+        row += std::string(",") + text;
+      }
+    };
+    if (kind) add(*kind);
+    add(res.stats());
+    std::printf("%s\n%s\n", header.c_str(), row.c_str());
+  } else {
+    std::printf("%s\n", jobs::to_json(job.result(), true).c_str());
+  }
+  return kOk;
+}
+
+int cancel(const Remote& r, int64_t id) {
+  v1::CancelJobRequest req;
+  req.set_job_id(id);
+  v1::CancelJobResponse resp;
+  grpc::ClientContext ctx;
+  prepare(ctx, r);
+  const auto s = stub(r)->CancelJob(&ctx, req, &resp);
+  if (!s.ok()) return fail(r, s);
+  std::printf("job %lld: %s (%s)\n", static_cast<long long>(id), resp.accepted() ? "cancel accepted" : "not cancelled",
+              v1::JobState_Name(resp.state()).c_str());
+  return kOk;
+}
+
+int list(const Remote& r, const std::string& state, int64_t sweep, const std::string& kind) {
+  v1::ListJobsRequest req;
+  if (!state.empty()) {
+    v1::JobState s;
+    if (!v1::JobState_Parse(state, &s)) {
+      std::fprintf(stderr, "snowpile: --state '%s' is not one of QUEUED, RUNNING, SUCCEEDED, FAILED, CANCELLED\n", state.c_str());
+      return kBadInput;
+    }
+    req.set_state(s);
+  }
+  req.set_sweep_id(sweep);
+  req.set_kind(kind);
+  v1::ListJobsResponse resp;
+  grpc::ClientContext ctx;
+  prepare(ctx, r);
+  const auto s = stub(r)->ListJobs(&ctx, req, &resp);
+  if (!s.ok()) return fail(r, s);
+  if (r.json) {
+    std::printf("%s\n", jobs::to_json(resp, true).c_str());
+    return kOk;
+  }
+  std::printf("%8s  %-8s  %-10s  %6s  %s\n", "id", "kind", "state", "done", "error");
+  for (const auto& j : resp.jobs()) {
+    std::printf("%8lld  %-8s  %-10s  %5.0f%%  %s\n", static_cast<long long>(j.id()), j.kind().c_str(),
+                v1::JobState_Name(j.state()).c_str(), 100.0 * j.progress().fraction(), j.error().c_str());
+  }
+  return kOk;
+}
+
+}  // namespace snowpile::client

@@ -1,0 +1,106 @@
+// snowpiled: the snowpile daemon. Serves snowpile.v1.Snowpile, the standard gRPC
+// health and reflection services, runs jobs on worker threads and keeps every
+// job and result in a SQLite file.
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "server/rpc/service.h"
+
+namespace {
+
+std::atomic<int> g_signal{0};
+void on_signal(int sig) { g_signal.store(sig); }
+
+std::string default_state_dir() {
+  if (const char* xdg = std::getenv("XDG_STATE_HOME"); xdg && *xdg) return std::string(xdg) + "/snowpile";
+  if (const char* home = std::getenv("HOME"); home && *home) return std::string(home) + "/.local/state/snowpile";
+  return "./snowpile-state";
+}
+
+bool is_loopback(const std::string& listen) {
+  return listen.rfind("127.", 0) == 0 || listen.rfind("localhost:", 0) == 0 || listen.rfind("[::1]:", 0) == 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"snowpiled: the snowpile daemon (gRPC service, job queue, SQLite store)"};
+  std::string listen = "127.0.0.1:50051", db_path, token_file, log_level = "info", output_root;
+  int workers = 1;
+  app.add_option("--listen", listen, "address:port (default 127.0.0.1:50051; port 0 picks a free one and prints it)");
+  app.add_option("--db", db_path, "SQLite file (default $XDG_STATE_HOME/snowpile/snowpile.db)");
+  app.add_option("--workers", workers, "jobs run at once (default 1)")->check(CLI::Range(1, 256));
+  app.add_option("--token-file", token_file, "file holding the bearer token every call must carry");
+  app.add_option("--output-root", output_root, "particle files of repose jobs go to <root>/<job id>/ (default: none)");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+  CLI11_PARSE(app, argc, argv);
+
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  auto log = spdlog::stderr_color_mt("rpc");
+  try {
+    std::string token;
+    if (!token_file.empty()) {
+      std::ifstream in(token_file);
+      if (!in || !std::getline(in, token) || token.empty()) {
+        std::fprintf(stderr, "snowpiled: --token-file '%s' is missing or empty\n", token_file.c_str());
+        return 2;
+      }
+    }
+    if (!is_loopback(listen) && token.empty()) {
+      std::fprintf(stderr, "snowpiled: --listen %s is not a loopback address: give --token-file\n", listen.c_str());
+      return 2;
+    }
+    if (db_path.empty()) {
+      std::filesystem::create_directories(default_state_dir());
+      db_path = default_state_dir() + "/snowpile.db";
+    }
+    snowpile::store::JobStore store(db_path);
+    snowpile::jobs::JobQueue queue(store, {workers, 1.0, output_root});
+    snowpile::rpc::SnowpileService service(queue, token);
+
+    grpc::EnableDefaultHealthCheckService(true);
+    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+    grpc::ServerBuilder builder;
+    int port = 0;
+    builder.AddListeningPort(listen, grpc::InsecureServerCredentials(), &port);
+    builder.RegisterService(&service);
+    auto server = builder.BuildAndStart();
+    if (!server || port == 0) {
+      std::fprintf(stderr, "snowpiled: cannot listen on %s\n", listen.c_str());
+      return 3;
+    }
+    const std::string host = listen.substr(0, listen.rfind(':'));
+    std::printf("snowpiled listening on %s:%d (db %s, %d workers)\n", host.c_str(), port, db_path.c_str(), workers);
+    std::fflush(stdout);
+    log->info("listening on {}:{}, db {}", host, port, db_path);
+
+    std::signal(SIGTERM, on_signal);
+    std::signal(SIGINT, on_signal);
+    while (g_signal.load() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    log->info("signal {}: stopping", g_signal.load());
+    // Stop taking calls (watchers get up to 2 s), then stop the workers; running
+    // jobs go back to QUEUED and run again at the next start.
+    server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+    queue.shutdown();
+    log->info("stopped cleanly");
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "snowpiled: %s\n", e.what());
+    return 1;
+  }
+}

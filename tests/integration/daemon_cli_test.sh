@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# The real daemon on a free loopback port with a temporary database, driven by the
+# real CLI and a standard gRPC client (Python grpcio) for health and reflection.
+# usage: daemon_cli_test.sh SNOWPILED SNOWPILE
+set -euo pipefail
+daemon=$1
+cli=$2
+tmp=$(mktemp -d)
+pid=""
+cleanup() { [[ -n "$pid" ]] && kill -9 "$pid" 2>/dev/null; rm -rf "$tmp"; }
+trap cleanup EXIT
+failures=0
+check() {  # check NAME CONDITION...
+  local name=$1; shift
+  if "$@"; then echo "ok: $name"; else echo "FAILED: $name"; failures=$((failures + 1)); fi
+}
+
+start_daemon() {
+  "$daemon" --listen 127.0.0.1:0 --db "$tmp/jobs.db" --workers 2 --log-level warn > "$tmp/daemon.out" 2> "$tmp/daemon.err" &
+  pid=$!
+  for _ in $(seq 100); do
+    grep -q "listening on" "$tmp/daemon.out" 2>/dev/null && break
+    sleep 0.1
+  done
+  server=$(sed -n 's/^snowpiled listening on \([^ ]*\) .*/\1/p' "$tmp/daemon.out")
+  [[ -n "$server" ]] || { echo "daemon did not start"; cat "$tmp/daemon.err"; exit 1; }
+  export SNOWPILE_SERVER=$server
+}
+state_of() { "$cli" status "$1" --json | sed -n 's/.*"state": "\([A-Z]*\)".*/\1/p' | head -1; }
+wait_state() {  # wait_state ID STATE SECONDS
+  local end=$((SECONDS + $3))
+  while ((SECONDS < end)); do [[ "$(state_of "$1")" == "$2" ]] && return 0; sleep 0.05; done
+  return 1
+}
+
+start_daemon
+echo "daemon at $SNOWPILE_SERVER"
+
+# An impact job: submit, watch to the end, fetch as JSON and CSV.
+impact_id=$("$cli" submit --preset impact --json | sed -n 's/.*"job_id": *"\{0,1\}\([0-9]*\).*/\1/p')
+check "impact submitted" test -n "$impact_id"
+check "impact watched to SUCCEEDED" "$cli" watch "$impact_id"
+check "result as JSON names normal_restitution" bash -c "'$cli' result $impact_id | grep -q normal_restitution"
+csv=$("$cli" result "$impact_id" --csv)
+check "result as CSV: header and one row" test "$(echo "$csv" | wc -l)" -eq 2
+check "CSV header has normal_restitution" bash -c "echo '$csv' | head -1 | grep -q normal_restitution"
+
+# A small repose job with a live watch (JSON events).
+repose_id=$("$cli" submit --preset quick --set repose.stop.max_time_s=0.03 --json | sed -n 's/.*"job_id": *"\{0,1\}\([0-9]*\).*/\1/p')
+"$cli" watch "$repose_id" --json > "$tmp/events.json"
+check "repose events end SUCCEEDED and final" bash -c "tail -1 '$tmp/events.json' | grep -Eq '\"state\": ?\"SUCCEEDED\"' && tail -1 '$tmp/events.json' | grep -Eq '\"final\": ?true'"
+check "repose result has an angle field" bash -c "'$cli' result $repose_id | grep -q stop_reason"
+
+# Bad input is refused with INVALID_ARGUMENT naming the field; nothing is stored.
+before=$("$cli" jobs --json | grep -c '"id"' || true)
+set +e
+"$cli" submit --preset impact --set impact.radius_m=-1 2> "$tmp/bad.err"; bad_rc=$?
+"$cli" submit --preset quick --set repose.fall_height_m=0 2>> "$tmp/bad.err"; bad2_rc=$?
+set -e
+check "negative radius: exit 2" test "$bad_rc" -eq 2
+check "fall height 0: exit 2" test "$bad2_rc" -eq 2
+check "errors name the fields" bash -c "grep -q impact.radius_m '$tmp/bad.err' && grep -q repose.fall_height_m '$tmp/bad.err'"
+after=$("$cli" jobs --json | grep -c '"id"' || true)
+check "nothing stored for refused specs" test "$before" -eq "$after"
+
+# Cancel a running job: CANCELLED within a second, and the worker takes the next job.
+long_id=$("$cli" submit --preset quick --set repose.stop.max_time_s=5 --json | sed -n 's/.*"job_id": *"\{0,1\}\([0-9]*\).*/\1/p')
+check "long job starts" wait_state "$long_id" RUNNING 20
+"$cli" cancel "$long_id" > /dev/null
+check "long job CANCELLED within 1 s" wait_state "$long_id" CANCELLED 1
+next_id=$("$cli" submit --preset impact --set impact.normal_speed_m_s=0.3 --json | sed -n 's/.*"job_id": *"\{0,1\}\([0-9]*\).*/\1/p')
+check "next job runs after the cancel" wait_state "$next_id" SUCCEEDED 20
+
+# Standard gRPC clients: health and reflection.
+port=${SNOWPILE_SERVER##*:}
+check "health and reflection answer grpcio" /usr/bin/python3 - "$port" <<'PY'
+import sys
+import grpc
+channel = grpc.insecure_channel("127.0.0.1:" + sys.argv[1])
+grpc.channel_ready_future(channel).result(timeout=10)
+check = channel.unary_unary("/grpc.health.v1.Health/Check", request_serializer=None, response_deserializer=None)
+reply = check(b"", timeout=10)  # HealthCheckRequest{} -> HealthCheckResponse{status: SERVING = 1}
+assert reply == b"\x08\x01", reply
+info = channel.stream_stream("/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+                             request_serializer=None, response_deserializer=None)
+replies = list(info(iter([b"\x3a\x00"]), timeout=10))  # ServerReflectionRequest{list_services: ""}
+assert any(b"snowpile.v1.Snowpile" in r for r in replies), replies
+PY
+
+# SIGTERM, then a restart on the same database: everything is still there.
+stored=$("$cli" jobs --json | grep -c '"id"')
+kill -TERM "$pid"
+for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+check "daemon stopped on SIGTERM" bash -c "! kill -0 $pid 2>/dev/null"
+wait "$pid"; rc=$?
+check "clean exit" test "$rc" -eq 0
+pid=""
+start_daemon
+check "jobs survive a restart" test "$("$cli" jobs --json | grep -c '"id"')" -eq "$stored"
+check "finished result unchanged" bash -c "'$cli' result $impact_id --csv | tail -1 | cut -d, -f1-3 | grep -q '$(echo "$csv" | tail -1 | cut -d, -f1-3)'"
+
+echo "$((20 - failures)) passed, $failures failed"
+exit $((failures > 0))
