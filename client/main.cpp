@@ -292,6 +292,27 @@ int main(int argc, char** argv) {
   auto* cancel = app.add_subcommand("cancel", "cancel a queued or running job");
   cancel->add_option("id", job_id, "job id")->required();
   add_remote(cancel);
+  auto* sweep_cmd = app.add_subcommand("sweep", "submit a parameter sweep: a base spec and axes");
+  std::string sweep_file, sweep_preset;
+  std::vector<std::string> sweep_sets, sweep_axes;
+  bool zip = false;
+  unsigned repeats = 1;
+  sweep_cmd->add_option("file", sweep_file, "base scene file: protobuf JSON of JobSpec");
+  sweep_cmd->add_option("--preset", sweep_preset, "a shipped preset as the base");
+  sweep_cmd->add_option("--set", sweep_sets, "override a base field: PATH=VALUE")->type_name("PATH=VALUE");
+  sweep_cmd->add_option("--axis", sweep_axes, "a swept field: PATH=V1,V2,... (repeat for more axes)")
+      ->type_name("PATH=V1,V2,...")
+      ->required();
+  sweep_cmd->add_flag("--zip", zip, "combine the axes' i-th values instead of every combination");
+  sweep_cmd->add_option("--repeat", repeats, "runs per point on successive seeds (default 1)")->check(CLI::Range(1, 1000));
+  sweep_cmd->add_option("--priority", priority, "higher runs first (default 0)");
+  add_remote(sweep_cmd);
+  int64_t sweep_id = 0;
+  bool export_csv = false;
+  auto* export_cmd = app.add_subcommand("export", "a sweep's table: one row per job (JSON, or --csv)");
+  export_cmd->add_option("sweep", sweep_id, "sweep id")->required();
+  export_cmd->add_flag("--csv", export_csv, "CSV instead of JSON");
+  add_remote(export_cmd);
   auto* jobs_cmd = app.add_subcommand("jobs", "list jobs");
   std::string state_filter, kind_filter;
   int64_t sweep_filter = 0;
@@ -335,6 +356,12 @@ int main(int argc, char** argv) {
       const auto spec = load_spec("", submit_file, submit_preset, submit_sets);
       return snowpile::client::submit(remote, spec, priority, rerun, submit_watch);
     }
+    if (app.got_subcommand("sweep")) {
+      if (sweep_file.empty() && sweep_preset.empty()) throw SpecError("file", "give a base scene file or --preset NAME");
+      const auto base = load_spec("", sweep_file, sweep_preset, sweep_sets);
+      return snowpile::client::sweep(remote, base, sweep_axes, zip, repeats, priority);
+    }
+    if (app.got_subcommand("export")) return snowpile::client::export_sweep(remote, sweep_id, export_csv);
     if (app.got_subcommand("status")) return snowpile::client::status(remote, job_id);
     if (app.got_subcommand("watch")) return snowpile::client::watch(remote, job_id);
     if (app.got_subcommand("result")) return snowpile::client::result(remote, job_id, csv);

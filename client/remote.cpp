@@ -185,11 +185,20 @@ int list(const Remote& r, const std::string& state, int64_t sweep, const std::st
   }
   req.set_sweep_id(sweep);
   req.set_kind(kind);
+  // Every page, so a script sees all jobs.
   v1::ListJobsResponse resp;
-  grpc::ClientContext ctx;
-  prepare(ctx, r);
-  const auto s = stub(r)->ListJobs(&ctx, req, &resp);
-  if (!s.ok()) return fail(r, s);
+  auto client = stub(r);
+  for (;;) {
+    v1::ListJobsResponse page;
+    grpc::ClientContext ctx;
+    prepare(ctx, r);
+    req.set_page_size(1000);
+    const auto s = client->ListJobs(&ctx, req, &page);
+    if (!s.ok()) return fail(r, s);
+    for (auto& j : *page.mutable_jobs()) *resp.add_jobs() = std::move(j);
+    if (page.next_page_after_id() == 0) break;
+    req.set_page_after_id(page.next_page_after_id());
+  }
   if (r.json) {
     std::printf("%s\n", jobs::to_json(resp, true).c_str());
     return kOk;
@@ -198,6 +207,68 @@ int list(const Remote& r, const std::string& state, int64_t sweep, const std::st
   for (const auto& j : resp.jobs()) {
     std::printf("%8lld  %-8s  %-10s  %5.0f%%  %s\n", static_cast<long long>(j.id()), j.kind().c_str(),
                 v1::JobState_Name(j.state()).c_str(), 100.0 * j.progress().fraction(), j.error().c_str());
+  }
+  return kOk;
+}
+
+int sweep(const Remote& r, const v1::JobSpec& base, const std::vector<std::string>& axes, bool zip, unsigned repeats,
+          int64_t priority) {
+  v1::SubmitSweepRequest req;
+  *req.mutable_base() = base;
+  for (const auto& text : axes) {
+    const auto eq = text.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      std::fprintf(stderr, "snowpile: --axis '%s' is not PATH=V1,V2,...\n", text.c_str());
+      return kBadInput;
+    }
+    auto* axis = req.add_axes();
+    axis->set_path(text.substr(0, eq));
+    size_t start = eq + 1;
+    while (start <= text.size()) {
+      const auto comma = text.find(',', start);
+      const auto value = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      if (!value.empty()) axis->add_values(value);
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+  }
+  req.set_mode(zip ? v1::SWEEP_ZIP : v1::SWEEP_GRID);
+  req.set_repeats(repeats);
+  req.set_priority(priority);
+  v1::SubmitSweepResponse resp;
+  grpc::ClientContext ctx;
+  prepare(ctx, r);
+  const auto s = stub(r)->SubmitSweep(&ctx, req, &resp);
+  if (!s.ok()) return fail(r, s);
+  if (r.json) {
+    std::printf("%s\n", jobs::to_json(resp).c_str());
+  } else {
+    std::printf("sweep %lld: %d jobs\n", static_cast<long long>(resp.sweep_id()), resp.job_ids_size());
+  }
+  return kOk;
+}
+
+int export_sweep(const Remote& r, int64_t sweep_id, bool csv) {
+  v1::GetSweepRequest req;
+  req.set_sweep_id(sweep_id);
+  v1::Sweep sweep;
+  grpc::ClientContext ctx;
+  prepare(ctx, r);
+  const auto s = stub(r)->GetSweep(&ctx, req, &sweep);
+  if (!s.ok()) return fail(r, s);
+  if (!csv) {
+    std::printf("%s\n", jobs::to_json(sweep, true).c_str());
+    return kOk;
+  }
+  std::printf("job_id");
+  for (const auto& a : sweep.axes()) std::printf(",%s", a.path().c_str());
+  std::printf(",seed,state,angle_of_repose_deg,angle_of_repose_std_deg,pile_mass_kg,bulk_density_kg_m3,wall_time_s\n");
+  for (const auto& row : sweep.rows()) {
+    std::printf("%lld", static_cast<long long>(row.job_id()));
+    for (const auto& v : row.axis_values()) std::printf(",%s", v.c_str());
+    std::printf(",%llu,%s,%.9g,%.9g,%.9g,%.9g,%.6g\n", static_cast<unsigned long long>(row.seed()),
+                v1::JobState_Name(row.state()).c_str(), row.angle_of_repose_deg(), row.angle_of_repose_std_deg(),
+                row.pile_mass_kg(), row.bulk_density_kg_m3(), row.wall_time_s());
   }
   return kOk;
 }

@@ -21,5 +21,9 @@ int watch(const Remote& r, int64_t id);
 int result(const Remote& r, int64_t id, bool csv);
 int cancel(const Remote& r, int64_t id);
 int list(const Remote& r, const std::string& state, int64_t sweep, const std::string& kind);
+/// axes: "PATH=V1,V2,..." each.
+int sweep(const Remote& r, const v1::JobSpec& base, const std::vector<std::string>& axes, bool zip, unsigned repeats,
+          int64_t priority);
+int export_sweep(const Remote& r, int64_t sweep_id, bool csv);
 
 }  // namespace snowpile::client

@@ -6,6 +6,7 @@ add_library(snowpile_jobs STATIC
   queue.cpp
   run.cpp
   spec.cpp
+  sweep.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/presets_embedded.cpp
 )
 target_include_directories(snowpile_jobs PUBLIC ${PROJECT_SOURCE_DIR})

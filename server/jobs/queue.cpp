@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <google/protobuf/struct.pb.h>
+
 #include "server/dem/simulation.h"
 #include "server/jobs/run.h"
 #include "server/jobs/spec.h"
@@ -38,22 +40,30 @@ JobQueue::JobQueue(store::JobStore& store, QueueOptions options) : store_(store)
 
 JobQueue::~JobQueue() { shutdown(); }
 
-SubmitOutcome JobQueue::submit(const v1::JobSpec& spec, int64_t priority, bool rerun,
-                               std::optional<int64_t> sweep_id, const std::string& axis_values_json) {
-  const v1::JobSpec canonical = canonicalize(spec);
+namespace {
+
+std::string identity_hash(const v1::JobSpec& canonical) {
   v1::JobSpec identity = canonical;
   identity.clear_name();  // free text is not part of the identity
-  const std::string json = to_json(canonical);
-  const std::string hash = spec_hash(to_json(identity), SNOWPILE_CORE_VERSION);
-  if (!rerun) {
-    if (auto done = store_.find_succeeded(hash, SNOWPILE_CORE_VERSION)) return {*done, true};
-  }
+  return spec_hash(to_json(identity), SNOWPILE_CORE_VERSION);
+}
+
+std::string json_string_list(const std::vector<std::string>& values) {
+  google::protobuf::ListValue list;
+  for (const auto& v : values) list.add_values()->set_string_value(v);
+  return to_json(list);
+}
+
+}  // namespace
+
+int64_t JobQueue::enqueue(const v1::JobSpec& canonical, int64_t priority, std::optional<int64_t> sweep_id,
+                          const std::string& axis_values_json) {
   store::JobRecord record;
   const auto* kind = canonical.GetDescriptor()->FindFieldByNumber(canonical.kind_case());
   record.kind = kind ? kind->name() : "";
   record.priority = priority;
-  record.spec_json = json;
-  record.spec_hash = hash;
+  record.spec_json = to_json(canonical);
+  record.spec_hash = identity_hash(canonical);
   record.core_version = SNOWPILE_CORE_VERSION;
   record.sweep_id = sweep_id;
   record.axis_values_json = axis_values_json;
@@ -63,7 +73,33 @@ SubmitOutcome JobQueue::submit(const v1::JobSpec& spec, int64_t priority, bool r
     pending_.push({priority, id});
   }
   wake_.notify_one();
-  return {id, false};
+  return id;
+}
+
+SubmitOutcome JobQueue::submit(const v1::JobSpec& spec, int64_t priority, bool rerun,
+                               std::optional<int64_t> sweep_id, const std::string& axis_values_json) {
+  const v1::JobSpec canonical = canonicalize(spec);
+  if (!rerun) {
+    if (auto done = store_.find_succeeded(identity_hash(canonical), SNOWPILE_CORE_VERSION)) return {*done, true};
+  }
+  return {enqueue(canonical, priority, sweep_id, axis_values_json), false};
+}
+
+JobQueue::SweepOutcome JobQueue::submit_sweep(const v1::JobSpec& base, const std::vector<Axis>& axes, bool zip,
+                                              unsigned repeats, int64_t priority) {
+  const auto points = expand_sweep(base, axes, zip, repeats);
+  google::protobuf::ListValue axes_json;
+  for (const auto& a : axes) {
+    auto* entry = axes_json.add_values()->mutable_struct_value()->mutable_fields();
+    (*entry)["path"].set_string_value(a.path);
+    auto* values = (*entry)["values"].mutable_list_value();
+    for (const auto& v : a.values) values->add_values()->set_string_value(v);
+  }
+  (*axes_json.add_values()->mutable_struct_value()->mutable_fields())["mode"].set_string_value(zip ? "zip" : "grid");
+  SweepOutcome out;
+  out.sweep_id = store_.insert_sweep(to_json(base), to_json(axes_json));
+  for (const auto& p : points) out.job_ids.push_back(enqueue(p.spec, priority, out.sweep_id, json_string_list(p.values)));
+  return out;
 }
 
 bool JobQueue::cancel(int64_t id) {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "server/dem/run_control.h"
+#include "server/jobs/sweep.h"
 #include "server/store/job_store.h"
 #include "snowpile/v1/spec.pb.h"
 
@@ -56,6 +57,16 @@ class JobQueue {
   SubmitOutcome submit(const v1::JobSpec& spec, int64_t priority = 0, bool rerun = false,
                        std::optional<int64_t> sweep_id = std::nullopt, const std::string& axis_values_json = "");
 
+  struct SweepOutcome {
+    int64_t sweep_id = 0;
+    std::vector<int64_t> job_ids;
+  };
+  /// Expands and validates the whole sweep first (SpecError names the axis or
+  /// field; nothing is stored then), then stores the sweep and all its jobs.
+  /// Sweep jobs always run: a sweep is one experiment and keeps its own rows.
+  SweepOutcome submit_sweep(const v1::JobSpec& base, const std::vector<Axis>& axes, bool zip, unsigned repeats,
+                            int64_t priority = 0);
+
   /// Best effort: a queued job is cancelled at once, a running one between steps.
   /// False when the job is unknown or already finished.
   bool cancel(int64_t job_id);
@@ -77,6 +88,8 @@ class JobQueue {
     int64_t priority, id;
     bool operator<(const Entry& o) const { return priority != o.priority ? priority < o.priority : id > o.id; }
   };
+  int64_t enqueue(const v1::JobSpec& canonical, int64_t priority, std::optional<int64_t> sweep_id,
+                  const std::string& axis_values_json);
   void worker();
   void run_one(int64_t id);
   void publish(const JobEvent& event);

@@ -5,6 +5,7 @@
 #include <deque>
 #include <mutex>
 
+#include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 
 #include "server/jobs/spec.h"
@@ -185,6 +186,77 @@ grpc::Status SnowpileService::CancelJob(grpc::ServerContext* context, const v1::
   if (!job) return {grpc::StatusCode::NOT_FOUND, "job_id " + std::to_string(request->job_id()) + " does not exist"};
   response->set_accepted(queue_.cancel(request->job_id()));
   response->set_state(to_proto(queue_.store().job(request->job_id())->state));
+  return grpc::Status::OK;
+}
+
+grpc::Status SnowpileService::SubmitSweep(grpc::ServerContext* context, const v1::SubmitSweepRequest* request,
+                                          v1::SubmitSweepResponse* response) {
+  if (auto s = authorize(context); !s.ok()) return s;
+  std::vector<jobs::Axis> axes;
+  for (const auto& a : request->axes()) axes.push_back({a.path(), {a.values().begin(), a.values().end()}});
+  try {
+    const auto out = queue_.submit_sweep(request->base(), axes, request->mode() == v1::SWEEP_ZIP, request->repeats(),
+                                         request->priority());
+    response->set_sweep_id(out.sweep_id);
+    for (int64_t id : out.job_ids) response->add_job_ids(id);
+    return grpc::Status::OK;
+  } catch (const jobs::SpecError& e) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
+  } catch (const store::StoreError& e) {
+    return {grpc::StatusCode::INTERNAL, e.what()};
+  }
+}
+
+grpc::Status SnowpileService::GetSweep(grpc::ServerContext* context, const v1::GetSweepRequest* request,
+                                       v1::Sweep* response) {
+  if (auto s = authorize(context); !s.ok()) return s;
+  store::JobFilter f;
+  f.sweep_id = request->sweep_id();
+  f.limit = 1 << 30;
+  const auto jobs = queue_.store().jobs(f);
+  if (jobs.empty()) {
+    return {grpc::StatusCode::NOT_FOUND, "sweep_id " + std::to_string(request->sweep_id()) + " does not exist"};
+  }
+  response->set_id(request->sweep_id());
+  google::protobuf::util::JsonParseOptions lenient;
+  lenient.ignore_unknown_fields = true;
+  for (const auto& j : jobs) {
+    auto* row = response->add_rows();
+    row->set_job_id(j.id);
+    row->set_state(to_proto(j.state));
+    row->set_error(j.error);
+    google::protobuf::ListValue values;
+    if (google::protobuf::util::JsonStringToMessage(j.axis_values_json, &values).ok()) {
+      for (const auto& v : values.values()) row->add_axis_values(v.string_value());
+    }
+    v1::JobSpec spec;
+    if (google::protobuf::util::JsonStringToMessage(j.spec_json, &spec, lenient).ok()) row->set_seed(spec.seed());
+    if (const auto res = queue_.store().result(j.id)) {
+      v1::JobResult result;
+      if (google::protobuf::util::JsonStringToMessage(res->result_json, &result, lenient).ok()) {
+        row->set_angle_of_repose_deg(result.repose().angle_of_repose_deg());
+        row->set_angle_of_repose_std_deg(result.repose().angle_of_repose_std_deg());
+        row->set_pile_mass_kg(result.repose().pile_mass_kg());
+        row->set_bulk_density_kg_m3(result.repose().bulk_density_kg_m3());
+        row->set_wall_time_s(result.stats().wall_time_s());
+      }
+    }
+  }
+  if (const auto axes_json = queue_.store().sweep_axes_json(request->sweep_id())) {
+    google::protobuf::ListValue axes;
+    if (google::protobuf::util::JsonStringToMessage(*axes_json, &axes).ok()) {
+      for (const auto& a : axes.values()) {
+        const auto& fields = a.struct_value().fields();
+        const auto path = fields.find("path");
+        if (path == fields.end()) continue;  // the mode entry
+        auto* axis = response->add_axes();
+        axis->set_path(path->second.string_value());
+        if (const auto v = fields.find("values"); v != fields.end()) {
+          for (const auto& value : v->second.list_value().values()) axis->add_values(value.string_value());
+        }
+      }
+    }
+  }
   return grpc::Status::OK;
 }
 

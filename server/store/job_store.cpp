@@ -147,6 +147,14 @@ int64_t JobStore::insert_sweep(const std::string& base_spec_json, const std::str
   return db_.last_insert_id();
 }
 
+std::optional<std::string> JobStore::sweep_axes_json(int64_t sweep_id) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare("SELECT axes_json FROM sweeps WHERE id = ?1");
+  s.bind(1, sweep_id);
+  if (!s.step()) return std::nullopt;
+  return s.column_text(0);
+}
+
 int64_t JobStore::insert_job(const JobRecord& job) {
   std::lock_guard lock(mutex_);
   auto s = db_.prepare(

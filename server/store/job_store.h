@@ -61,6 +61,7 @@ class JobStore {
 
   int schema_version();
   int64_t insert_sweep(const std::string& base_spec_json, const std::string& axes_json);
+  std::optional<std::string> sweep_axes_json(int64_t sweep_id);
   int64_t insert_job(const JobRecord& job);
   std::optional<JobRecord> job(int64_t id);
   std::vector<JobRecord> jobs(const JobFilter& filter);

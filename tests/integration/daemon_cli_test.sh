@@ -71,6 +71,40 @@ check "long job CANCELLED within 1 s" wait_state "$long_id" CANCELLED 1
 next_id=$("$cli" submit --preset impact --set impact.normal_speed_m_s=0.3 --json | sed -n 's/.*"job_id": *"\{0,1\}\([0-9]*\).*/\1/p')
 check "next job runs after the cancel" wait_state "$next_id" SUCCEEDED 20
 
+# A sweep of 6 small jobs over 2 axes on the 2 workers; export gives 6 rows.
+sweep_id=$("$cli" sweep --preset impact --axis impact.normal_speed_m_s=0.2,0.4,0.6 --axis impact.restitution=0.5,0.9 --json | sed -n 's/.*"sweep_id": *"\{0,1\}\([0-9]*\).*/\1/p')
+check "sweep submitted" test -n "$sweep_id"
+for _ in $(seq 200); do
+  "$cli" export "$sweep_id" --csv | grep -q -E 'QUEUED|RUNNING' || break
+  sleep 0.05
+done
+table=$("$cli" export "$sweep_id" --csv)
+check "export: header and 6 rows" test "$(echo "$table" | wc -l)" -eq 7
+check "export: axis columns" bash -c "echo '$table' | head -1 | grep -q 'impact.normal_speed_m_s,impact.restitution'"
+check "export: all 6 SUCCEEDED" test "$(echo "$table" | grep -c SUCCEEDED)" -eq 6
+set +e
+"$cli" sweep --preset impact --axis impact.nosuch=1,2 2> "$tmp/axis.err"; axis_rc=$?
+set -e
+check "sweep axis on a missing field: exit 2, named" bash -c "test $axis_rc -eq 2 && grep -q impact.nosuch '$tmp/axis.err'"
+
+# 20 clients submit 200 tiny jobs at once: all stored exactly once, all finish.
+before_load=$("$cli" jobs --json | grep -c '"id"')
+clients=()
+for c in $(seq 20); do
+  # Distinct speeds 0.1101 ... 0.3010 m/s: no submission is answered from the store.
+  (for k in $(seq 10); do
+    "$cli" submit --preset impact --set impact.normal_speed_m_s=$(printf '0.%02d%02d' $((c + 10)) "$k") > /dev/null
+  done) &
+  clients+=($!)
+done
+wait "${clients[@]}"  # not a bare wait: the daemon is a child too
+for _ in $(seq 300); do
+  [[ $("$cli" jobs --state SUCCEEDED --json | grep -c '"id"') -ge $((before_load + 200 - 1)) ]] && break
+  sleep 0.1
+done
+check "200 concurrent submissions stored once each" test "$("$cli" jobs --json | grep -c '"id"')" -eq $((before_load + 200))
+check "all 200 finish" bash -c "test \$('$cli' jobs --state QUEUED --json | grep -c '\"id\"') -eq 0"
+
 # Standard gRPC clients: health and reflection.
 port=${SNOWPILE_SERVER##*:}
 check "health and reflection answer grpcio" /usr/bin/python3 - "$port" <<'PY'
@@ -99,5 +133,5 @@ start_daemon
 check "jobs survive a restart" test "$("$cli" jobs --json | grep -c '"id"')" -eq "$stored"
 check "finished result unchanged" bash -c "'$cli' result $impact_id --csv | tail -1 | cut -d, -f1-3 | grep -q '$(echo "$csv" | tail -1 | cut -d, -f1-3)'"
 
-echo "$((20 - failures)) passed, $failures failed"
+echo "$((26 - failures)) passed, $failures failed"
 exit $((failures > 0))
