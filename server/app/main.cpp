@@ -16,7 +16,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <thread>
+#include <vector>
 
 #include "server/rpc/service.h"
 
@@ -39,20 +41,38 @@ bool is_loopback(const std::string& listen) {
 
 int main(int argc, char** argv) {
   CLI::App app{"snowpiled: the snowpile daemon (gRPC service, job queue, SQLite store)"};
-  std::string listen = "127.0.0.1:50051", db_path, token_file, log_level = "info", output_root;
-  int workers = 1;
+  std::string listen = "127.0.0.1:50051", db_path, token_file, log_level = "info", output_root, log_file;
+  std::string tls_cert, tls_key;
+  int workers = 1, threads_per_job = 0;
+  app.set_config("--config", "", "a config file (TOML or INI: the long flag names as keys)");
   app.add_option("--listen", listen, "address:port (default 127.0.0.1:50051; port 0 picks a free one and prints it)");
   app.add_option("--db", db_path, "SQLite file (default $XDG_STATE_HOME/snowpile/snowpile.db)");
   app.add_option("--workers", workers, "jobs run at once (default 1)")->check(CLI::Range(1, 256));
+  app.add_option("--threads-per-job", threads_per_job, "threads of each job's force loop (default: the spec's)")
+      ->check(CLI::Range(0, 256));
   app.add_option("--token-file", token_file, "file holding the bearer token every call must carry");
+  app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS");
+  app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
+  app.add_option("--log-file", log_file, "also log here (default: <db folder>/snowpiled.log)");
   app.add_option("--output-root", output_root, "particle files of repose jobs go to <root>/<job id>/ (default: none)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
   CLI11_PARSE(app, argc, argv);
 
-  spdlog::set_level(spdlog::level::from_str(log_level));
-  auto log = spdlog::stderr_color_mt("rpc");
   try {
+    if (db_path.empty()) {
+      std::filesystem::create_directories(default_state_dir());
+      db_path = default_state_dir() + "/snowpile.db";
+    }
+    if (log_file.empty()) log_file = (std::filesystem::path(db_path).parent_path() / "snowpiled.log").string();
+    // One named logger per subsystem, all to stderr and the log file.
+    std::vector<spdlog::sink_ptr> sinks{std::make_shared<spdlog::sinks::stderr_color_sink_mt>(),
+                                        std::make_shared<spdlog::sinks::basic_file_sink_mt>(log_file)};
+    for (const char* name : {"rpc", "jobs", "store"}) {
+      spdlog::register_logger(std::make_shared<spdlog::logger>(name, sinks.begin(), sinks.end()));
+    }
+    spdlog::set_level(spdlog::level::from_str(log_level));
+    auto log = spdlog::get("rpc");
     std::string token;
     if (!token_file.empty()) {
       std::ifstream in(token_file);
@@ -65,19 +85,31 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "snowpiled: --listen %s is not a loopback address: give --token-file\n", listen.c_str());
       return 2;
     }
-    if (db_path.empty()) {
-      std::filesystem::create_directories(default_state_dir());
-      db_path = default_state_dir() + "/snowpile.db";
+    if (tls_cert.empty() != tls_key.empty()) {
+      std::fprintf(stderr, "snowpiled: --tls-cert and --tls-key go together\n");
+      return 2;
     }
     snowpile::store::JobStore store(db_path);
-    snowpile::jobs::JobQueue queue(store, {workers, 1.0, output_root});
+    spdlog::get("store")->info("opened {} (schema {})", db_path, store.schema_version());
+    snowpile::jobs::JobQueue queue(store, {workers, 1.0, output_root, threads_per_job});
     snowpile::rpc::SnowpileService service(queue, token);
 
     grpc::EnableDefaultHealthCheckService(true);
     grpc::reflection::InitProtoReflectionServerBuilderPlugin();
     grpc::ServerBuilder builder;
     int port = 0;
-    builder.AddListeningPort(listen, grpc::InsecureServerCredentials(), &port);
+    std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
+    if (!tls_cert.empty()) {
+      auto read = [](const std::string& path) {
+        std::ifstream in(path);
+        if (!in) throw std::runtime_error("cannot read '" + path + "'");
+        return std::string(std::istreambuf_iterator<char>(in), {});
+      };
+      grpc::SslServerCredentialsOptions tls;
+      tls.pem_key_cert_pairs.push_back({read(tls_key), read(tls_cert)});
+      credentials = grpc::SslServerCredentials(tls);
+    }
+    builder.AddListeningPort(listen, credentials, &port);
     builder.RegisterService(&service);
     auto server = builder.BuildAndStart();
     if (!server || port == 0) {

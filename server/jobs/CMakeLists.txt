@@ -10,4 +10,4 @@ add_library(snowpile_jobs STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/presets_embedded.cpp
 )
 target_include_directories(snowpile_jobs PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(snowpile_jobs PUBLIC snowpile_dem snowpile_proto snowpile_store)
+target_link_libraries(snowpile_jobs PUBLIC snowpile_dem snowpile_proto snowpile_store spdlog::spdlog)

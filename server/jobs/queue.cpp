@@ -6,6 +6,8 @@
 
 #include <google/protobuf/struct.pb.h>
 
+#include <spdlog/spdlog.h>
+
 #include "server/dem/simulation.h"
 #include "server/jobs/run.h"
 #include "server/jobs/spec.h"
@@ -200,6 +202,7 @@ void JobQueue::run_one(int64_t id) {
     store_.set_state(id, store::JobState::kRunning);
   }
   store_.append_log(id, "info", "started");
+  if (auto log = spdlog::get("jobs")) log->info("job {} started", id);
   JobEvent event;
   event.job_id = id;
   event.state = store::JobState::kRunning;
@@ -216,7 +219,13 @@ void JobQueue::run_one(int64_t id) {
   std::string error;
   try {
     const auto record = store_.job(id);
-    const v1::JobSpec spec = parse_spec_json(record->spec_json);
+    v1::JobSpec spec = parse_spec_json(record->spec_json);
+    if (options_.threads_per_job > 0) {
+      // The daemon's thread budget, not part of the job's identity.
+      if (spec.has_repose()) spec.mutable_repose()->mutable_numerics()->set_threads(options_.threads_per_job);
+      if (spec.has_impact()) spec.mutable_impact()->mutable_numerics()->set_threads(options_.threads_per_job);
+      if (spec.has_pulloff()) spec.mutable_pulloff()->mutable_numerics()->set_threads(options_.threads_per_job);
+    }
     std::string out_dir;
     if (!options_.output_root.empty()) out_dir = (std::filesystem::path(options_.output_root) / std::to_string(id)).string();
     const v1::JobResult result = run_job(spec, control, out_dir);
@@ -252,6 +261,10 @@ void JobQueue::run_one(int64_t id) {
   store_.set_state(id, requeue ? store::JobState::kQueued : final_state, requeue ? "" : error);
   store_.append_log(id, final_state == store::JobState::kSucceeded ? "info" : "warn",
                     requeue ? "interrupted by shutdown; queued again" : (error.empty() ? "succeeded" : error));
+  if (auto log = spdlog::get("jobs")) {
+    log->info("job {} {}{}{}", id, store::to_string(requeue ? store::JobState::kQueued : final_state),
+              error.empty() ? "" : ": ", error);
+  }
   event.state = requeue ? store::JobState::kQueued : final_state;
   event.final = true;
   publish(event);

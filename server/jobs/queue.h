@@ -29,6 +29,7 @@ struct QueueOptions {
   int workers = 1;
   double progress_interval_s = 1.0;  // store writes of progress, at most this often
   std::string output_root;           // per-job particle files under output_root/<id>/ ("" for none)
+  int threads_per_job = 0;           // > 0: overrides each spec's numerics.threads when it runs
 };
 
 struct SubmitOutcome {

@@ -16,7 +16,8 @@ check() {  # check NAME CONDITION...
 }
 
 start_daemon() {
-  "$daemon" --listen 127.0.0.1:0 --db "$tmp/jobs.db" --workers 2 --log-level warn > "$tmp/daemon.out" 2> "$tmp/daemon.err" &
+  "$daemon" --listen 127.0.0.1:0 --db "$tmp/jobs.db" --workers 2 --threads-per-job 1 --log-level warn \
+    > "$tmp/daemon.out" 2> "$tmp/daemon.err" &
   pid=$!
   for _ in $(seq 100); do
     grep -q "listening on" "$tmp/daemon.out" 2>/dev/null && break
@@ -133,5 +134,31 @@ start_daemon
 check "jobs survive a restart" test "$("$cli" jobs --json | grep -c '"id"')" -eq "$stored"
 check "finished result unchanged" bash -c "'$cli' result $impact_id --csv | tail -1 | cut -d, -f1-3 | grep -q '$(echo "$csv" | tail -1 | cut -d, -f1-3)'"
 
-echo "$((26 - failures)) passed, $failures failed"
+# SIGTERM mid-sweep: after a restart every job is listed, the finished result is
+# unchanged and the interrupted jobs run again to the end.
+mid=$("$cli" sweep --preset quick --axis repose.stop.max_time_s=0.01,0.12,0.13 --json | sed -n 's/.*"sweep_id": *"\{0,1\}\([0-9]*\).*/\1/p')
+for _ in $(seq 300); do
+  t=$("$cli" export "$mid" --csv)
+  [[ $(echo "$t" | grep -c SUCCEEDED) -ge 1 && $(echo "$t" | grep -c RUNNING) -ge 1 ]] && break
+  sleep 0.1
+done
+first_row=$("$cli" export "$mid" --csv | grep SUCCEEDED | head -1)
+kill -TERM "$pid"; wait "$pid" || true; pid=""
+start_daemon
+check "mid-sweep: all 3 jobs listed after restart" test "$("$cli" export "$mid" --csv | tail -n +2 | wc -l)" -eq 3
+check "mid-sweep: finished row unchanged" bash -c "'$cli' export $mid --csv | grep -qF '$first_row'"
+for _ in $(seq 600); do
+  [[ $("$cli" export "$mid" --csv | grep -c SUCCEEDED) -eq 3 ]] && break
+  sleep 0.1
+done
+check "mid-sweep: interrupted jobs ran again to SUCCEEDED" test "$("$cli" export "$mid" --csv | grep -c SUCCEEDED)" -eq 3
+check "log says they were interrupted" bash -c "'$cli' status \$('$cli' export $mid --csv | sed -n 3p | cut -d, -f1) --json | grep -q 'queued again'"
+
+# A daemon on a non-loopback address refuses to start without a token.
+set +e
+"$daemon" --listen 0.0.0.0:0 --db "$tmp/other.db" > /dev/null 2> "$tmp/public.err"; public_rc=$?
+set -e
+check "public bind without token refused" bash -c "test $public_rc -eq 2 && grep -q token-file '$tmp/public.err'"
+
+echo "$((31 - failures)) passed, $failures failed"
 exit $((failures > 0))
