@@ -58,6 +58,13 @@ set +e
 "$cli" submit --preset impact --set impact.radius_m=-1 2> "$tmp/bad.err"; bad_rc=$?
 "$cli" submit --preset quick --set repose.fall_height_m=0 2>> "$tmp/bad.err"; bad2_rc=$?
 set -e
+echo '{"impact": {"nosuch": 1}}' > "$tmp/unknown.json"
+set +e
+"$cli" submit "$tmp/unknown.json" 2>> "$tmp/bad.err"; unknown_rc=$?
+"$cli" status 1 --server 127.0.0.1:1 2> /dev/null; unreachable_rc=$?
+set -e
+check "unknown field: exit 2, named" bash -c "test $unknown_rc -eq 2 && grep -q nosuch '$tmp/bad.err'"
+check "server unreachable: exit 3" test "$unreachable_rc" -eq 3
 check "negative radius: exit 2" test "$bad_rc" -eq 2
 check "fall height 0: exit 2" test "$bad2_rc" -eq 2
 check "errors name the fields" bash -c "grep -q impact.radius_m '$tmp/bad.err' && grep -q repose.fall_height_m '$tmp/bad.err'"
@@ -160,5 +167,5 @@ set +e
 set -e
 check "public bind without token refused" bash -c "test $public_rc -eq 2 && grep -q token-file '$tmp/public.err'"
 
-echo "$((31 - failures)) passed, $failures failed"
+echo "$((33 - failures)) passed, $failures failed"
 exit $((failures > 0))
