@@ -38,6 +38,14 @@ int fail(const Remote& r, const grpc::Status& s) {
 
 int exit_for(v1::JobState s) { return s == v1::FAILED || s == v1::CANCELLED ? kJobFailed : kOk; }
 
+grpc::Status get_job(const Remote& r, int64_t id, v1::Job& job) {
+  v1::GetJobRequest req;
+  req.set_job_id(id);
+  grpc::ClientContext ctx;
+  prepare(ctx, r);
+  return stub(r)->GetJob(&ctx, req, &job);
+}
+
 }  // namespace
 
 int submit(const Remote& r, const v1::JobSpec& spec, int64_t priority, bool rerun, bool then_watch) {
@@ -59,12 +67,8 @@ int submit(const Remote& r, const v1::JobSpec& spec, int64_t priority, bool reru
 }
 
 int status(const Remote& r, int64_t id) {
-  v1::GetJobRequest req;
-  req.set_job_id(id);
   v1::Job job;
-  grpc::ClientContext ctx;
-  prepare(ctx, r);
-  const auto s = stub(r)->GetJob(&ctx, req, &job);
+  const auto s = get_job(r, id, job);
   if (!s.ok()) return fail(r, s);
   if (r.json) {
     job.clear_result();
@@ -111,12 +115,8 @@ int watch(const Remote& r, int64_t id) {
 }
 
 int result(const Remote& r, int64_t id, bool csv) {
-  v1::GetJobRequest req;
-  req.set_job_id(id);
   v1::Job job;
-  grpc::ClientContext ctx;
-  prepare(ctx, r);
-  const auto s = stub(r)->GetJob(&ctx, req, &job);
+  const auto s = get_job(r, id, job);
   if (!s.ok()) return fail(r, s);
   if (job.state() != v1::SUCCEEDED) {
     std::fprintf(stderr, "snowpile: job %lld is %s%s%s\n", static_cast<long long>(id),
