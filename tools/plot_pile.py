@@ -1,5 +1,8 @@
 #!/usr/bin/env python3
-"""Side view of a pile from a snowpile .vtp or CSV: python3 tools/plot_pile.py FILE OUT.png"""
+"""Side view of a pile from a snowpile .vtp or CSV: python3 tools/plot_pile.py FILE OUT.png
+
+Needs Debian's python3-matplotlib (not installed by deploy/setup.sh: CI does not plot).
+"""
 import re
 import sys
 
