@@ -45,10 +45,9 @@ double adhesion_energy_bound(const InteractionTable& table, const contact::Conta
 Simulation::Simulation(SimulationConfig config, InteractionTable interactions)
     : config_(std::move(config)), interactions_(std::move(interactions)), neighbors_(config_.neighbor_skin_m) {}
 
-uint32_t Simulation::add_sphere(const Vec3& pos_m, const Vec3& vel_m_s, double radius_m, uint16_t material,
-                                uint32_t type, Motion motion) {
-  const auto& mat = interactions_.materials().at(material);
-  const double mass = mat.density_kg_m3 * 4.0 / 3.0 * kPi * radius_m * radius_m * radius_m;
+uint32_t Simulation::push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Quat& orientation, const Vec3& inertia,
+                               double mass_kg, double volume_radius_m, Motion motion,
+                               const std::vector<MemberSphere>& members_body_frame, uint16_t material, uint32_t type) {
   const uint32_t b = static_cast<uint32_t>(bodies_.size());
   bodies_.pos.push_back(pos_m);
   bodies_.vel.push_back(vel_m_s);
@@ -56,22 +55,33 @@ uint32_t Simulation::add_sphere(const Vec3& pos_m, const Vec3& vel_m_s, double r
   bodies_.torque.push_back(Vec3::Zero());
   bodies_.omega.push_back(Vec3::Zero());
   bodies_.ang_mom.push_back(Vec3::Zero());
-  bodies_.orientation.push_back(Quat::Identity());
-  bodies_.inertia.push_back(Vec3::Constant(0.4 * mass * radius_m * radius_m));
-  bodies_.mass.push_back(mass);
-  bodies_.volume_radius.push_back(radius_m);
+  bodies_.orientation.push_back(orientation);
+  bodies_.inertia.push_back(inertia);
+  bodies_.mass.push_back(mass_kg);
+  bodies_.volume_radius.push_back(volume_radius_m);
   bodies_.motion.push_back(motion);
   bodies_.first_sphere.push_back(static_cast<uint32_t>(spheres_.size()));
-  bodies_.sphere_count.push_back(1);
+  bodies_.sphere_count.push_back(static_cast<uint32_t>(members_body_frame.size()));
   bodies_.type.push_back(type);
   bodies_.id.push_back(next_body_id_++);
-  spheres_.pos.push_back(pos_m);
-  spheres_.offset.push_back(Vec3::Zero());
-  spheres_.radius.push_back(radius_m);
-  spheres_.body.push_back(b);
-  spheres_.material.push_back(material);
-  if (forces_ready_) energy_reference_j_ += 0.5 * mass * vel_m_s.squaredNorm() - mass * config_.gravity_m_s2.dot(pos_m);
+  for (const auto& m : members_body_frame) {
+    spheres_.offset.push_back(m.center_m);
+    spheres_.pos.push_back(pos_m + orientation * m.center_m);
+    spheres_.radius.push_back(m.radius_m);
+    spheres_.body.push_back(b);
+    spheres_.material.push_back(material);
+  }
+  // A body added during the run brings its energy in (the energy health check).
+  if (forces_ready_ && motion == Motion::kDynamic) energy_reference_j_ += body_energy_j(b);
   return b;
+}
+
+uint32_t Simulation::add_sphere(const Vec3& pos_m, const Vec3& vel_m_s, double radius_m, uint16_t material,
+                                uint32_t type, Motion motion) {
+  const auto& mat = interactions_.materials().at(material);
+  const double mass = mat.density_kg_m3 * 4.0 / 3.0 * kPi * radius_m * radius_m * radius_m;
+  return push_body(pos_m, vel_m_s, Quat::Identity(), Vec3::Constant(0.4 * mass * radius_m * radius_m), mass, radius_m,
+                   motion, {{Vec3::Zero(), radius_m}}, material, type);
 }
 
 uint32_t Simulation::add_clump(const Vec3& pos_m, const Quat& orientation, const Vec3& vel_m_s,
@@ -83,33 +93,13 @@ uint32_t Simulation::add_clump(const Vec3& pos_m, const Quat& orientation, const
   Mat3 axes = eig.eigenvectors();
   if (axes.determinant() < 0.0) axes.col(2) *= -1.0;
   const Quat body_to_clump(axes);
-  const double mass = props.volume_m3 * mat.density_kg_m3;
-  const uint32_t b = static_cast<uint32_t>(bodies_.size());
-  bodies_.pos.push_back(pos_m);
-  bodies_.vel.push_back(vel_m_s);
-  bodies_.force.push_back(Vec3::Zero());
-  bodies_.torque.push_back(Vec3::Zero());
-  bodies_.omega.push_back(Vec3::Zero());
-  bodies_.ang_mom.push_back(Vec3::Zero());
-  bodies_.orientation.push_back((orientation * body_to_clump).normalized());
-  bodies_.inertia.push_back(eig.eigenvalues());
-  bodies_.mass.push_back(mass);
-  bodies_.volume_radius.push_back(std::cbrt(props.volume_m3 * 3.0 / (4.0 * kPi)));
-  bodies_.motion.push_back(Motion::kDynamic);
-  bodies_.first_sphere.push_back(static_cast<uint32_t>(spheres_.size()));
-  bodies_.sphere_count.push_back(static_cast<uint32_t>(members.size()));
-  bodies_.type.push_back(type);
-  bodies_.id.push_back(next_body_id_++);
+  std::vector<MemberSphere> body_frame;
   for (const auto& m : members) {
-    const Vec3 offset = body_to_clump.conjugate() * (m.center_m - props.center_of_mass_m);
-    spheres_.offset.push_back(offset);
-    spheres_.pos.push_back(pos_m + bodies_.orientation.back() * offset);
-    spheres_.radius.push_back(m.radius_m);
-    spheres_.body.push_back(b);
-    spheres_.material.push_back(material);
+    body_frame.push_back({body_to_clump.conjugate() * (m.center_m - props.center_of_mass_m), m.radius_m});
   }
-  if (forces_ready_) energy_reference_j_ += 0.5 * mass * vel_m_s.squaredNorm() - mass * config_.gravity_m_s2.dot(pos_m);
-  return b;
+  return push_body(pos_m, vel_m_s, (orientation * body_to_clump).normalized(), eig.eigenvalues(),
+                   props.volume_m3 * mat.density_kg_m3, std::cbrt(props.volume_m3 * 3.0 / (4.0 * kPi)),
+                   Motion::kDynamic, body_frame, material, type);
 }
 
 size_t Simulation::add_wall(const Wall& wall) {

@@ -139,6 +139,9 @@ class Simulation {
   void ensure_wall_states();
   uint32_t deepest_overlap_body() const;
   void remove_flagged(const std::vector<uint8_t>& flags);
+  uint32_t push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Quat& orientation, const Vec3& inertia,
+                     double mass_kg, double volume_radius_m, Motion motion,
+                     const std::vector<MemberSphere>& members_body_frame, uint16_t material, uint32_t type);
   void wake_flagged();
   double body_energy_j(size_t b) const;
 

@@ -64,6 +64,19 @@ void fill_job(v1::Job* out, const store::JobRecord& r, store::JobStore& store, b
 
 }  // namespace
 
+// A submission's failure as a status: a refused spec names its field.
+template <class Submit>
+grpc::Status submit_status(Submit submit) {
+  try {
+    submit();
+    return grpc::Status::OK;
+  } catch (const jobs::SpecError& e) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
+  } catch (const store::StoreError& e) {
+    return {grpc::StatusCode::INTERNAL, e.what()};
+  }
+}
+
 SnowpileService::SnowpileService(jobs::JobQueue& queue, std::string token) : queue_(queue), token_(std::move(token)) {}
 
 grpc::Status SnowpileService::authorize(const grpc::ServerContext* context) const {
@@ -83,16 +96,11 @@ grpc::Status SnowpileService::authorize(const grpc::ServerContext* context) cons
 grpc::Status SnowpileService::SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
                                         v1::SubmitJobResponse* response) {
   if (auto s = authorize(context); !s.ok()) return s;
-  try {
+  return submit_status([&] {
     const auto out = queue_.submit(request->spec(), request->priority(), request->rerun());
     response->set_job_id(out.job_id);
     response->set_from_store(out.from_store);
-    return grpc::Status::OK;
-  } catch (const jobs::SpecError& e) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
-  } catch (const store::StoreError& e) {
-    return {grpc::StatusCode::INTERNAL, e.what()};
-  }
+  });
 }
 
 grpc::Status SnowpileService::GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request,
@@ -194,17 +202,12 @@ grpc::Status SnowpileService::SubmitSweep(grpc::ServerContext* context, const v1
   if (auto s = authorize(context); !s.ok()) return s;
   std::vector<jobs::Axis> axes;
   for (const auto& a : request->axes()) axes.push_back({a.path(), {a.values().begin(), a.values().end()}});
-  try {
+  return submit_status([&] {
     const auto out = queue_.submit_sweep(request->base(), axes, request->mode() == v1::SWEEP_ZIP, request->repeats(),
                                          request->priority());
     response->set_sweep_id(out.sweep_id);
     for (int64_t id : out.job_ids) response->add_job_ids(id);
-    return grpc::Status::OK;
-  } catch (const jobs::SpecError& e) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
-  } catch (const store::StoreError& e) {
-    return {grpc::StatusCode::INTERNAL, e.what()};
-  }
+  });
 }
 
 grpc::Status SnowpileService::GetSweep(grpc::ServerContext* context, const v1::GetSweepRequest* request,

@@ -134,8 +134,10 @@ TEST(JkrImpact, ReducedStiffnessWithEq34KeepsTheRebound) {
   std::printf("JKR rebound at 2 v_crit: e = %.5f (E), %.5f (E/1000 with eq. 3.4), theory %.5f; contact %.3g s vs %.3g s\n",
               full.normal_restitution, reduced.normal_restitution, std::sqrt(0.75), full.contact_duration_s,
               reduced.contact_duration_s);
-  EXPECT_NEAR(full.normal_restitution, std::sqrt(0.75), 0.01);
-  EXPECT_NEAR(reduced.normal_restitution, full.normal_restitution, 0.01);
+  // Measured 0.0006 and 0.0004 apart; the first step's landing past zero overlap
+  // is the only discretisation left.
+  EXPECT_NEAR(full.normal_restitution, std::sqrt(0.75), 0.003);
+  EXPECT_NEAR(reduced.normal_restitution, full.normal_restitution, 0.003);
 }
 
 TEST(HardCases, StrongAdhesionAtHighSpeedStaysHealthy) {

@@ -26,17 +26,12 @@ struct Drag {
     return 0.44;
   }
   /// F = 0.5 rho_air C_D A |u| u with u = v_air - v and A = pi R^2 (eqs. 2.22, 2.25).
-  /// C_D |u| is formed without dividing by Re so the Stokes limit stays finite at rest.
+  /// At rest there is no force; for any speed > 0, Re > 0 and C_D |u| stays finite.
   static Vec3 force(const DragParams& p, const Vec3& particle_velocity_m_s, double radius_m) {
     const Vec3 u = p.air_velocity_m_s - particle_velocity_m_s;
     const double speed = u.norm();
     if (speed <= 0.0) return Vec3::Zero();
-    const double re = reynolds(p, speed, radius_m);
-    const double stokes_cd_speed = 24.0 * p.air_viscosity_pa_s / (p.air_density_kg_m3 * 2.0 * radius_m);
-    double cd_speed;
-    if (re <= 0.5) cd_speed = stokes_cd_speed;
-    else if (re < 1000.0) cd_speed = stokes_cd_speed * (1.0 + 0.15 * std::pow(re, 0.687));
-    else cd_speed = 0.44 * speed;
+    const double cd_speed = coefficient(reynolds(p, speed, radius_m)) * speed;
     return 0.5 * p.air_density_kg_m3 * cd_speed * kPi * radius_m * radius_m * u;
   }
 };

@@ -44,9 +44,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   sim.add_wall(Wall{DiscWall{Vec3::Zero(), Vec3::UnitZ(), r_platform}, 1});
   sim.add_wall(Wall{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), r_platform, -config.platform_thickness_m, 0.0}, 1});
 
-  double r_min = 1e300;
-  for (const auto& t : config.types) r_min = std::min(r_min, t.clump ? three_sphere_clump(t.radius_m)[0].radius_m : t.radius_m);
-  FreezingConfig freezing = config.freezing;
+  const FreezingConfig& freezing = config.freezing;
   Freezer freezer(freezing);
   // A frozen particle wakes when a neighbour moves faster than it could while
   // counting as still.
