@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "client/progress_bar.h"
+#include "client/tables.h"
 #include "server/jobs/spec.h"
 #include "snowpile/v1/service.grpc.pb.h"
 
@@ -260,16 +261,7 @@ int export_sweep(const Remote& r, int64_t sweep_id, bool csv) {
     std::printf("%s\n", jobs::to_json(sweep, true).c_str());
     return kOk;
   }
-  std::printf("job_id");
-  for (const auto& a : sweep.axes()) std::printf(",%s", a.path().c_str());
-  std::printf(",seed,state,angle_of_repose_deg,angle_of_repose_std_deg,pile_mass_kg,bulk_density_kg_m3,wall_time_s\n");
-  for (const auto& row : sweep.rows()) {
-    std::printf("%lld", static_cast<long long>(row.job_id()));
-    for (const auto& v : row.axis_values()) std::printf(",%s", v.c_str());
-    std::printf(",%llu,%s,%.9g,%.9g,%.9g,%.9g,%.6g\n", static_cast<unsigned long long>(row.seed()),
-                v1::JobState_Name(row.state()).c_str(), row.angle_of_repose_deg(), row.angle_of_repose_std_deg(),
-                row.pile_mass_kg(), row.bulk_density_kg_m3(), row.wall_time_s());
-  }
+  std::fputs(sweep_csv(sweep).c_str(), stdout);
   return kOk;
 }
 

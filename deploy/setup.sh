@@ -12,7 +12,11 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libcpp-httplib-dev nlohmann-json3-dev libssl-dev
   python3 python3-grpcio python3-protobuf
+  chromium fonts-dejavu-core
 )
+# Node.js and npm for the browser tests: the machine's own when it has them.
+command -v node >/dev/null 2>&1 || packages+=(nodejs)
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 if [[ "${1:-}" == "--peers" ]]; then
   packages+=(lammps)
 fi
@@ -30,3 +34,11 @@ if ((${#missing[@]})); then
   "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 echo "setup: all ${#packages[@]} packages present"
+
+# playwright-core for tests/web, from the committed lock file; it drives
+# /usr/bin/chromium and downloads no browser of its own.
+web_tests="$(dirname "$0")/../tests/web"
+if [[ ! -d "$web_tests/node_modules/playwright-core" || "$web_tests/package-lock.json" -nt "$web_tests/node_modules" ]]; then
+  (cd "$web_tests" && npm ci --no-audit --no-fund --loglevel=error)
+fi
+echo "setup: tests/web node modules present"

@@ -4,7 +4,7 @@ include(GoogleTest)
 # One executable per folder; each test gets its folder's label.
 function(snowpile_test_suite name label)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE snowpile_jobs snowpile_store GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE snowpile_jobs snowpile_store snowpile_auth GTest::gtest_main)
   # One thread per test: ctest runs two at once on the 2-core CI machine.
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} ENVIRONMENT OMP_NUM_THREADS=1 DISCOVERY_TIMEOUT 60)
 endfunction()
@@ -23,3 +23,11 @@ add_subdirectory(e2e)
 add_test(NAME DaemonCli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/daemon_cli_test.sh
          $<TARGET_FILE:snowpiled> $<TARGET_FILE:snowpile>)
 set_tests_properties(DaemonCli PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT OMP_NUM_THREADS=1)
+
+# The dashboard in Debian's chromium, driven by playwright-core (deploy/setup.sh
+# runs `npm ci` in tests/web). Screenshots go to build/tests/web-artifacts/.
+find_program(NODE_EXECUTABLE node REQUIRED)
+add_test(NAME WebDashboard COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/dashboard.test.mjs
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/web)
+set_tests_properties(WebDashboard PROPERTIES LABELS web TIMEOUT 600
+  ENVIRONMENT "OMP_NUM_THREADS=1;SNOWPILE_BUILD_DIR=${PROJECT_BINARY_DIR};SNOWPILE_WEB_ARTIFACTS=${CMAKE_CURRENT_BINARY_DIR}/web-artifacts")

@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "server/auth/token.h"
 #include "server/rpc/service.h"
 
 namespace {
@@ -54,7 +55,7 @@ int main(int argc, char** argv) {
   app.add_option("--tls-cert", tls_cert, "PEM certificate chain: serve TLS");
   app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
   app.add_option("--log-file", log_file, "also log here (default: <db folder>/snowpiled.log)");
-  app.add_option("--output-root", output_root, "particle files of repose jobs go to <root>/<job id>/ (default: none)");
+  app.add_option("--output-root", output_root, "particle files of repose jobs go to <root>/<job id>/ (default: <db folder>/output; 'none': none)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
   CLI11_PARSE(app, argc, argv);
@@ -64,6 +65,8 @@ int main(int argc, char** argv) {
       std::filesystem::create_directories(default_state_dir());
       db_path = default_state_dir() + "/snowpile.db";
     }
+    if (output_root.empty()) output_root = (std::filesystem::path(db_path).parent_path() / "output").string();
+    if (output_root == "none") output_root.clear();
     if (log_file.empty()) log_file = (std::filesystem::path(db_path).parent_path() / "snowpiled.log").string();
     // One named logger per subsystem, all to stderr and the log file.
     std::vector<spdlog::sink_ptr> sinks{std::make_shared<spdlog::sinks::stderr_color_sink_mt>(),
@@ -75,9 +78,10 @@ int main(int argc, char** argv) {
     auto log = spdlog::get("rpc");
     std::string token;
     if (!token_file.empty()) {
-      std::ifstream in(token_file);
-      if (!in || !std::getline(in, token) || token.empty()) {
-        std::fprintf(stderr, "snowpiled: --token-file '%s' is missing or empty\n", token_file.c_str());
+      try {
+        token = snowpile::auth::read_token_file(token_file);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "snowpiled: --token-file: %s\n", e.what());
         return 2;
       }
     }

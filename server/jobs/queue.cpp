@@ -227,7 +227,7 @@ void JobQueue::run_one(int64_t id) {
       if (spec.has_pulloff()) spec.mutable_pulloff()->mutable_numerics()->set_threads(options_.threads_per_job);
     }
     std::string out_dir;
-    if (!options_.output_root.empty()) out_dir = (std::filesystem::path(options_.output_root) / std::to_string(id)).string();
+    out_dir = output_dir(id);
     const v1::JobResult result = run_job(spec, control, out_dir);
     store::ResultRecord r;
     r.result_json = to_json(result);
@@ -268,6 +268,12 @@ void JobQueue::run_one(int64_t id) {
   event.state = requeue ? store::JobState::kQueued : final_state;
   event.final = true;
   publish(event);
+}
+
+std::string JobQueue::output_dir(int64_t id) const {
+  // Built from the integer id alone: no text from a request reaches a path.
+  if (options_.output_root.empty()) return "";
+  return (std::filesystem::path(options_.output_root) / std::to_string(id)).string();
 }
 
 }  // namespace snowpile::jobs

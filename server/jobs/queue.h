@@ -83,6 +83,8 @@ class JobQueue {
   void shutdown();
 
   store::JobStore& store() { return store_; }
+  /// Where job `id` writes its particle files; empty when the queue writes none.
+  std::string output_dir(int64_t id) const;
 
  private:
   struct Entry {

@@ -3,11 +3,15 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <filesystem>
 #include <mutex>
 
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 
+#include "server/auth/token.h"
+#include "server/dem/io/particles_io.h"
+#include "server/jobs/field_path.h"
 #include "server/jobs/spec.h"
 
 namespace snowpile::rpc {
@@ -33,6 +37,45 @@ void fill_progress(v1::JobProgress* out, const dem::Progress& p) {
   out->set_steps_per_s(p.steps_per_s);
 }
 
+void fill_progress(v1::JobProgress* out, const store::ProgressRecord& p) {
+  out->set_simulated_time_s(p.simulated_time_s);
+  out->set_fraction(p.fraction);
+  out->set_particles(static_cast<uint64_t>(p.particles));
+  out->set_pile_mass_kg(p.pile_mass_kg);
+  out->set_steps_per_s(p.steps_per_s);
+}
+
+// The parameters a table of jobs shows: the sweep's axes, then a few per kind.
+void fill_key_parameters(v1::Job* out, const v1::JobSpec& spec, const std::vector<std::string>& axis_paths) {
+  static const std::vector<std::string> kRepose = {
+      "repose.interactions[0].work_of_adhesion_j_m2", "repose.fall_height_m", "repose.platform_diameter_m",
+      "repose.numerics.youngs_modulus_scale"};
+  static const std::vector<std::string> kImpact = {"impact.radius_m", "impact.normal_speed_m_s",
+                                                   "impact.work_of_adhesion_j_m2"};
+  static const std::vector<std::string> kPulloff = {"pulloff.radius_m", "pulloff.work_of_adhesion_j_m2"};
+  std::vector<std::string> paths = axis_paths;
+  const auto& per_kind = spec.has_repose() ? kRepose : spec.has_impact() ? kImpact : kPulloff;
+  paths.insert(paths.end(), per_kind.begin(), per_kind.end());
+  auto& map = *out->mutable_key_parameters();
+  for (const auto& path : paths) {
+    std::string value, error;
+    if (jobs::get_field(spec, path, value, error)) map[path] = value;
+  }
+}
+
+std::vector<std::string> axis_paths(store::JobStore& store, const store::JobRecord& r) {
+  std::vector<std::string> paths;
+  if (!r.sweep_id) return paths;
+  const auto axes_json = store.sweep_axes_json(*r.sweep_id);
+  google::protobuf::ListValue axes;
+  if (!axes_json || !google::protobuf::util::JsonStringToMessage(*axes_json, &axes).ok()) return paths;
+  for (const auto& a : axes.values()) {
+    const auto& fields = a.struct_value().fields();
+    if (const auto path = fields.find("path"); path != fields.end()) paths.push_back(path->second.string_value());
+  }
+  return paths;
+}
+
 void fill_job(v1::Job* out, const store::JobRecord& r, store::JobStore& store, bool full) {
   out->set_id(r.id);
   out->set_sweep_id(r.sweep_id.value_or(0));
@@ -44,22 +87,19 @@ void fill_job(v1::Job* out, const store::JobRecord& r, store::JobStore& store, b
   out->set_started_at_unix_s(r.started_at);
   out->set_finished_at_unix_s(r.finished_at);
   out->set_error(r.error);
-  if (const auto p = store.progress(r.id)) {
-    auto* pr = out->mutable_progress();
-    pr->set_simulated_time_s(p->simulated_time_s);
-    pr->set_fraction(p->fraction);
-    pr->set_particles(static_cast<uint64_t>(p->particles));
-    pr->set_pile_mass_kg(p->pile_mass_kg);
-    pr->set_steps_per_s(p->steps_per_s);
-  }
-  if (!full) return;
+  if (const auto p = store.progress(r.id)) fill_progress(out->mutable_progress(), *p);
   google::protobuf::util::JsonParseOptions lenient;
   lenient.ignore_unknown_fields = true;  // a result stored by an older core
-  (void)google::protobuf::util::JsonStringToMessage(r.spec_json, out->mutable_spec(), lenient);
-  if (const auto res = store.result(r.id)) {
-    (void)google::protobuf::util::JsonStringToMessage(res->result_json, out->mutable_result(), lenient);
-  }
+  v1::JobSpec spec;
+  (void)google::protobuf::util::JsonStringToMessage(r.spec_json, &spec, lenient);
+  fill_key_parameters(out, spec, axis_paths(store, r));
+  const auto res = store.result(r.id);
+  if (res && res->angle_of_repose_deg) out->set_angle_of_repose_deg(*res->angle_of_repose_deg);
+  if (!full) return;
+  *out->mutable_spec() = std::move(spec);
+  if (res) (void)google::protobuf::util::JsonStringToMessage(res->result_json, out->mutable_result(), lenient);
   for (const auto& line : store.log(r.id)) out->add_log(line);
+  for (const auto& p : store.progress_history(r.id)) fill_progress(out->add_progress_history(), p);
 }
 
 }  // namespace
@@ -83,13 +123,10 @@ grpc::Status SnowpileService::authorize(const grpc::ServerContext* context) cons
   if (token_.empty()) return grpc::Status::OK;
   const auto& md = context->client_metadata();
   const auto it = md.find("authorization");
-  const std::string expected = "Bearer " + token_;
   if (it == md.end()) return {grpc::StatusCode::UNAUTHENTICATED, "missing authorization: Bearer <token>"};
-  const std::string got(it->second.data(), it->second.size());
-  // Constant-time compare: the time taken does not tell how much matched.
-  unsigned char diff = got.size() == expected.size() ? 0 : 1;
-  for (size_t i = 0; i < expected.size(); ++i) diff |= static_cast<unsigned char>(expected[i] ^ (i < got.size() ? got[i] : 0));
-  if (diff != 0) return {grpc::StatusCode::UNAUTHENTICATED, "wrong token"};
+  if (!auth::bearer_matches(std::string_view(it->second.data(), it->second.size()), token_)) {
+    return {grpc::StatusCode::UNAUTHENTICATED, "wrong token"};
+  }
   return grpc::Status::OK;
 }
 
@@ -259,6 +296,36 @@ grpc::Status SnowpileService::GetSweep(grpc::ServerContext* context, const v1::G
         }
       }
     }
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status SnowpileService::GetParticles(grpc::ServerContext* context, const v1::GetParticlesRequest* request,
+                                           v1::Particles* response) {
+  if (auto s = authorize(context); !s.ok()) return s;
+  const int64_t id = request->job_id();
+  if (!queue_.store().job(id)) return {grpc::StatusCode::NOT_FOUND, "job_id " + std::to_string(id) + " does not exist"};
+  const std::string dir = queue_.output_dir(id);
+  const std::string path = dir.empty() ? "" : dir + "/final.vtp";
+  if (path.empty() || !std::filesystem::exists(path)) {
+    return {grpc::StatusCode::NOT_FOUND, "job " + std::to_string(id) + " has no final particles (a repose job that "
+                                         "finished, with the daemon's --output-root set)"};
+  }
+  std::vector<dem::PileSphere> spheres;
+  try {
+    spheres = dem::read_particles(path);
+  } catch (const std::exception& e) {
+    return {grpc::StatusCode::INTERNAL, e.what()};
+  }
+  const size_t limit = request->max_particles() == 0 ? 20000 : request->max_particles();
+  const size_t stride = spheres.empty() ? 1 : (spheres.size() + limit - 1) / limit;
+  response->set_job_id(id);
+  response->set_total(spheres.size());
+  for (size_t i = 0; i < spheres.size(); i += stride) {
+    response->add_x_m(spheres[i].pos.x());
+    response->add_y_m(spheres[i].pos.y());
+    response->add_z_m(spheres[i].pos.z());
+    response->add_radius_m(spheres[i].radius_m);
   }
   return grpc::Status::OK;
 }

@@ -25,6 +25,8 @@ class SnowpileService final : public v1::Snowpile::Service {
   grpc::Status SubmitSweep(grpc::ServerContext* context, const v1::SubmitSweepRequest* request,
                            v1::SubmitSweepResponse* response) override;
   grpc::Status GetSweep(grpc::ServerContext* context, const v1::GetSweepRequest* request, v1::Sweep* response) override;
+  grpc::Status GetParticles(grpc::ServerContext* context, const v1::GetParticlesRequest* request,
+                            v1::Particles* response) override;
 
  private:
   grpc::Status authorize(const grpc::ServerContext* context) const;

@@ -59,6 +59,16 @@ CREATE TABLE job_log (
 );
 CREATE INDEX job_log_by_job ON job_log(job_id, id);
 )sql",
+    // v2: every progress sample, for the dashboard's pile mass against simulated time.
+    R"sql(
+CREATE TABLE progress_history (
+  id INTEGER PRIMARY KEY,
+  job_id INTEGER NOT NULL REFERENCES jobs(id),
+  simulated_time_s REAL, fraction REAL, particles INTEGER, pile_mass_kg REAL, steps_per_s REAL,
+  updated_at REAL NOT NULL
+);
+CREATE INDEX progress_history_by_job ON progress_history(job_id, id);
+)sql",
 };
 
 void bind_optional(Statement& s, int index, const std::optional<double>& v) {
@@ -91,6 +101,17 @@ JobRecord read_job(const Statement& s) {
   j.finished_at = s.column_double(11);
   j.error = s.column_text(12);
   return j;
+}
+
+ProgressRecord read_progress(const Statement& s) {
+  ProgressRecord p;
+  p.simulated_time_s = s.column_double(0);
+  p.fraction = s.column_double(1);
+  p.particles = s.column_int(2);
+  p.pile_mass_kg = s.column_double(3);
+  p.steps_per_s = s.column_double(4);
+  p.updated_at = s.column_double(5);
+  return p;
 }
 
 }  // namespace
@@ -234,17 +255,34 @@ std::optional<ResultRecord> JobStore::result(int64_t id) {
 
 void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
   std::lock_guard lock(mutex_);
-  db_.prepare(
-         "INSERT OR REPLACE INTO progress(job_id, simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, "
-         "updated_at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
-      .bind(1, id)
-      .bind(2, p.simulated_time_s)
-      .bind(3, p.fraction)
-      .bind(4, p.particles)
-      .bind(5, p.pile_mass_kg)
-      .bind(6, p.steps_per_s)
-      .bind(7, now_s())
-      .run();
+  const double at = now_s();
+  db_.transaction([&] {
+    for (const char* table : {"progress", "progress_history"}) {
+      const std::string verb = std::string(table) == "progress" ? "INSERT OR REPLACE" : "INSERT";
+      db_.prepare(verb + " INTO " + table +
+                  "(job_id, simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at) "
+                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
+          .bind(1, id)
+          .bind(2, p.simulated_time_s)
+          .bind(3, p.fraction)
+          .bind(4, p.particles)
+          .bind(5, p.pile_mass_kg)
+          .bind(6, p.steps_per_s)
+          .bind(7, at)
+          .run();
+    }
+  });
+}
+
+std::vector<ProgressRecord> JobStore::progress_history(int64_t id) {
+  std::lock_guard lock(mutex_);
+  auto s = db_.prepare(
+      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at FROM progress_history "
+      "WHERE job_id = ?1 ORDER BY id");
+  s.bind(1, id);
+  std::vector<ProgressRecord> history;
+  while (s.step()) history.push_back(read_progress(s));
+  return history;
 }
 
 std::optional<ProgressRecord> JobStore::progress(int64_t id) {
@@ -254,14 +292,7 @@ std::optional<ProgressRecord> JobStore::progress(int64_t id) {
       "WHERE job_id = ?1");
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
-  ProgressRecord p;
-  p.simulated_time_s = s.column_double(0);
-  p.fraction = s.column_double(1);
-  p.particles = s.column_int(2);
-  p.pile_mass_kg = s.column_double(3);
-  p.steps_per_s = s.column_double(4);
-  p.updated_at = s.column_double(5);
-  return p;
+  return read_progress(s);
 }
 
 void JobStore::append_log(int64_t id, const std::string& level, const std::string& message) {

@@ -54,7 +54,7 @@ struct JobFilter {
 
 class JobStore {
  public:
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   /// Opens the store and brings its schema up to kSchemaVersion.
   explicit JobStore(const std::string& path);
@@ -71,6 +71,8 @@ class JobStore {
   std::optional<ResultRecord> result(int64_t id);
   void save_progress(int64_t id, const ProgressRecord& progress);
   std::optional<ProgressRecord> progress(int64_t id);
+  /// Every sample save_progress stored for the job, oldest first.
+  std::vector<ProgressRecord> progress_history(int64_t id);
   void append_log(int64_t id, const std::string& level, const std::string& message);
   std::vector<std::string> log(int64_t id);
   /// A succeeded job with this canonical spec hash and core version, if any.

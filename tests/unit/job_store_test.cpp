@@ -53,7 +53,12 @@ TEST_F(TempDb, LifecycleStampsTimesAndKeepsResultsProgressAndLog) {
   store.set_state(id, JobState::kRunning);
   EXPECT_GT(store.job(id)->started_at, 0.0);
   store.save_progress(id, {0.1, 0.5, 0.0, 1e5, 1234, 0.0});
-  EXPECT_EQ(store.progress(id)->particles, 1234);
+  store.save_progress(id, {0.2, 0.6, 2e-5, 1e5, 1500, 0.0});
+  EXPECT_EQ(store.progress(id)->particles, 1500);
+  const auto history = store.progress_history(id);
+  ASSERT_EQ(history.size(), 2u);  // the dashboard's pile mass against time, oldest first
+  EXPECT_DOUBLE_EQ(history[0].simulated_time_s, 0.1);
+  EXPECT_DOUBLE_EQ(history[1].pile_mass_kg, 2e-5);
   store.append_log(id, "info", "started");
   store.save_result(id, {R"({"repose":{}})", 37.2, 1e-4, std::nullopt, 12.5});
   store.set_state(id, JobState::kSucceeded);
@@ -67,6 +72,24 @@ TEST_F(TempDb, LifecycleStampsTimesAndKeepsResultsProgressAndLog) {
   EXPECT_EQ(store.log(id), std::vector<std::string>{"info: started"});
   EXPECT_EQ(store.find_succeeded("h", "0.1.0"), id);
   EXPECT_FALSE(store.find_succeeded("h", "0.2.0").has_value());
+}
+
+TEST_F(TempDb, AVersionOneDatabaseIsMigratedKeepingItsJobs) {
+  int64_t id = 0;
+  {
+    JobStore store(path());
+    id = store.insert_job(job("repose", "old"));
+  }
+  {
+    // As a version-1 build left it: no progress history yet.
+    snowpile::store::Database db(path());
+    db.exec("DROP TABLE progress_history; UPDATE schema_version SET version = 1");
+  }
+  JobStore store(path());
+  EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
+  EXPECT_EQ(store.job(id)->spec_hash, "old");
+  EXPECT_TRUE(store.progress_history(id).empty());
+  EXPECT_TRUE(store.integrity_ok());
 }
 
 TEST_F(TempDb, ListFiltersByStateSweepKindAndPages) {

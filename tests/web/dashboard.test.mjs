@@ -1,0 +1,166 @@
+// Browser tests of the dashboard (ctest label `web`): a real snowpiled with a
+// temporary database and a real snowpile-web, both on free loopback ports,
+// driven through Debian's chromium by playwright-core.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn, execFileSync } from 'node:child_process';
+import { mkdtempSync, mkdirSync, writeFileSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+
+const build = process.env.SNOWPILE_BUILD_DIR || path.resolve('../../build');
+const artifacts = process.env.SNOWPILE_WEB_ARTIFACTS || path.join(build, 'tests', 'web-artifacts');
+const cli = path.join(build, 'client', 'snowpile');
+mkdirSync(artifacts, { recursive: true });
+
+const tmp = mkdtempSync(path.join(tmpdir(), 'snowpile-web-'));
+const children = [];
+let daemon, web, tokenWeb, browser, page;
+let runningJob, sweepId, sweepJobs;
+const TOKEN = 'web-test-token-5f1c';
+
+// Starts a program that prints its address on its first line.
+function start(cmd, args, pattern) {
+  return new Promise((resolve, reject) => {
+    const child = spawn(cmd, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+    children.push(child);
+    let out = '', err = '';
+    const timer = setTimeout(() => reject(new Error(`${cmd} printed no address: ${err}`)), 15000);
+    child.stdout.on('data', (d) => {
+      out += d;
+      const m = out.match(pattern);
+      if (m) { clearTimeout(timer); resolve({ child, port: Number(m[1]) }); }
+    });
+    child.stderr.on('data', (d) => { err += d; });
+    child.on('exit', (code) => { clearTimeout(timer); if (code !== null && code !== 0) reject(new Error(`${cmd} exited ${code}: ${err}`)); });
+  });
+}
+
+const snowpile = (...args) => execFileSync(cli, args, { encoding: 'utf8', env: { ...process.env, SNOWPILE_SERVER: `127.0.0.1:${daemon.port}` } });
+const base = () => `http://127.0.0.1:${web.port}`;
+async function getJson(url) { const r = await fetch(url); return r.json(); }
+async function waitFor(what, predicate, timeoutMs) {
+  const t0 = Date.now();
+  for (;;) {
+    const value = await predicate();
+    if (value) return value;
+    if (Date.now() - t0 > timeoutMs) throw new Error(`timed out waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 250));
+  }
+}
+const shot = (name) => page.screenshot({ path: path.join(artifacts, `${name}.png`), fullPage: true });
+
+before(async () => {
+  daemon = await start(path.join(build, 'server', 'app', 'snowpiled'),
+    ['--listen', '127.0.0.1:0', '--db', path.join(tmp, 'web.db'), '--workers', '2', '--threads-per-job', '1', '--log-level', 'warn'],
+    /listening on [^:]+:(\d+)/);
+  web = await start(path.join(build, 'web', 'snowpile-web'),
+    ['--listen', '127.0.0.1:0', '--server', `127.0.0.1:${daemon.port}`, '--poll-interval-s', '0.25'], /http:\/\/[^:]+:(\d+)\//);
+  writeFileSync(path.join(tmp, 'token'), `${TOKEN}\n`);
+  tokenWeb = await start(path.join(build, 'web', 'snowpile-web'),
+    ['--listen', '127.0.0.1:0', '--server', `127.0.0.1:${daemon.port}`, '--token-file', path.join(tmp, 'token')], /http:\/\/[^:]+:(\d+)\//);
+  // One pile long enough to watch, then a work-of-adhesion sweep of short ones.
+  runningJob = Number(snowpile('submit', '--preset', 'quick', '--set', 'repose.stop.max_time_s=0.25', '--json').match(/"job_id":\s*"?(\d+)/)[1]);
+  const sweep = JSON.parse(snowpile('sweep', '--preset', 'quick', '--set', 'repose.stop.max_time_s=0.2',
+    '--axis', 'repose.interactions[0].work_of_adhesion_j_m2=0.05,0.218,0.436', '--json'));
+  sweepId = Number(sweep.sweep_id);
+  sweepJobs = sweep.job_ids.map(Number);
+  browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+    headless: true,
+    args: ['--no-sandbox', '--disable-background-networking', '--disable-gpu', '--disable-component-update', '--disable-sync', '--no-first-run'],
+  });
+  page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  for (const c of children) c.kill('SIGTERM');
+  rmSync(tmp, { recursive: true, force: true });
+});
+
+test('the jobs table lists the submitted jobs', async () => {
+  await page.goto(`${base()}/#/`);
+  await page.waitForFunction((n) => document.querySelectorAll('#jobs-table tbody tr').length === n, 1 + sweepJobs.length);
+  const ids = await page.$$eval('#jobs-table tbody tr', (rows) => rows.map((r) => Number(r.dataset.jobId)));
+  assert.deepEqual(ids.sort((a, b) => a - b), [runningJob, ...sweepJobs].sort((a, b) => a - b));
+  const params = await page.textContent(`#jobs-table tr[data-job-id="${sweepJobs[1]}"] .params`);
+  assert.match(params, /work_of_adhesion_j_m2 = 0\.218/);
+  await shot('jobs-table');
+});
+
+test("a running job's progress bar advances without a reload", async () => {
+  await page.goto(`${base()}/#/`);
+  await page.evaluate(() => { window.__not_reloaded = true; });
+  const bar = `#jobs-table tr[data-job-id="${runningJob}"] [role=progressbar]`;
+  const value = () => page.$eval(bar, (b) => Number(b.getAttribute('aria-valuenow'))).catch(() => 0);
+  const first = await waitFor('the job to report progress', async () => {
+    const v = await value();
+    return v > 0 && v < 0.9 ? v : 0;
+  }, 120000);
+  const later = await waitFor('the bar to move', async () => { const v = await value(); return v > first ? v : 0; }, 60000);
+  assert.ok(later > first);
+  assert.equal(await page.evaluate(() => window.__not_reloaded), true, 'the page was reloaded');
+  await shot('progress-advancing');
+});
+
+test("a finished sweep's chart has one point per job, beside table 4.2", async () => {
+  await waitFor('the sweep to finish', async () => {
+    const s = await getJson(`${base()}/api/sweeps/${sweepId}`);
+    return s.rows.every((r) => r.state === 'SUCCEEDED');
+  }, 300000);
+  await page.goto(`${base()}/#/sweep/${sweepId}`);
+  await page.waitForSelector('#sweep-chart circle.job-point');
+  assert.equal(await page.locator('#sweep-chart circle.job-point').count(), sweepJobs.length);
+  assert.equal(await page.locator('#sweep-chart circle.reference-point').count(), 5);
+  const csv = await (await fetch(`${base()}/api/sweeps/${sweepId}.csv`)).text();
+  assert.equal(csv.trim().split('\n').length, 1 + sweepJobs.length);
+  assert.match(csv.split('\n')[0], /work_of_adhesion_j_m2/);
+  await shot('sweep-chart');
+});
+
+test('the job page shows the profile chart and the angle', async () => {
+  const job = await waitFor('the watched job to finish', async () => {
+    const j = await getJson(`${base()}/api/jobs/${runningJob}`);
+    return j.state === 'SUCCEEDED' ? j : null;
+  }, 300000);
+  const repose = job.result.repose;
+  assert.ok(repose.profile.length > 0, 'the pile has a profile');
+  await page.goto(`${base()}/#/job/${runningJob}`);
+  await page.waitForSelector('#profile-chart circle.point');
+  const angleText = await page.textContent('#angle');
+  assert.equal(angleText, `${repose.angle_of_repose_deg.toFixed(1)} ± ${repose.angle_of_repose_std_deg.toFixed(1)}°`);
+  assert.equal(await page.locator('#profile-chart .profile-points circle').count(), repose.profile.length);
+  assert.equal(await page.locator('#profile-chart .flank-fit path').count(), 1);
+  await page.waitForSelector('#side-view .particles circle');
+  assert.ok(await page.locator('#side-view .particles circle').count() > 0);
+  assert.ok(await page.locator('#history-chart .history path').count() === 1, 'pile mass history drawn');
+  await shot('job-page');
+});
+
+test('without a token, requests that change state are refused with 403', async () => {
+  const before = (await getJson(`${base()}/api/jobs`)).jobs.length;
+  const spec = JSON.parse(snowpile('run', 'impact', '--print-spec'));
+  const results = await page.evaluate(async (spec) => {
+    const post = (url, body) => fetch(url, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) }).then((r) => r.status);
+    return [await post('/api/jobs', { spec }), await post('/api/jobs/1/cancel', {}), await post('/api/sweeps', { base: spec }),
+      await fetch('/api/jobs/1', { method: 'DELETE' }).then((r) => r.status)];
+  }, spec);
+  assert.deepEqual(results, [403, 403, 403, 403]);
+  assert.equal((await getJson(`${base()}/api/jobs`)).jobs.length, before, 'nothing was submitted');
+});
+
+test('with a token, only a caller presenting it may change state, and the browser is never sent it', async () => {
+  const url = `http://127.0.0.1:${tokenWeb.port}`;
+  const spec = JSON.parse(snowpile('run', 'impact', '--print-spec'));
+  const submit = (auth) => fetch(`${url}/api/jobs`, { method: 'POST', headers: { 'Content-Type': 'application/json', ...(auth ? { Authorization: auth } : {}) }, body: JSON.stringify({ spec }) });
+  assert.equal((await submit(null)).status, 403);
+  assert.equal((await submit('Bearer wrong-token')).status, 403);
+  const ok = await submit(`Bearer ${TOKEN}`);
+  assert.equal(ok.status, 200);
+  assert.ok(Number((await ok.json()).job_id) > 0);
+  for (const p of ['/', '/app.js', '/api/info', '/api/jobs']) {
+    assert.ok(!(await (await fetch(url + p)).text()).includes(TOKEN), `${p} exposes the token`);
+  }
+});

@@ -1,0 +1,322 @@
+#include "web/gateway.h"
+
+#include <google/protobuf/util/json_util.h>
+#include <grpcpp/grpcpp.h>
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <thread>
+
+#include "client/tables.h"
+#include "server/auth/token.h"
+
+namespace snowpile::web {
+
+namespace {
+
+// The browser reads the proto's own field names (DESIGN.md, "The schema is the contract").
+std::string to_json(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.always_print_primitive_fields = true;
+  options.preserve_proto_field_names = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(message, &out, options);
+  return out;
+}
+
+std::string error_json(const std::string& message) {
+  std::string escaped;
+  for (char c : message) {
+    if (c == '"' || c == '\\') escaped += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) continue;
+    escaped += c;
+  }
+  return "{\"error\":\"" + escaped + "\"}";
+}
+
+int http_status(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return 200;
+    case grpc::StatusCode::INVALID_ARGUMENT: return 400;
+    case grpc::StatusCode::NOT_FOUND: return 404;
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return 413;
+    case grpc::StatusCode::PERMISSION_DENIED: return 403;
+    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return 504;
+    default: return 502;  // the daemon failed or refused the gateway (a wrong token)
+  }
+}
+
+void reply(httplib::Response& res, const grpc::Status& status, const google::protobuf::Message& message) {
+  if (status.ok()) {
+    res.set_content(to_json(message), "application/json");
+  } else {
+    res.status = http_status(status.error_code());
+    res.set_content(error_json(status.error_message()), "application/json");
+  }
+}
+
+void refuse(httplib::Response& res, int code, const std::string& message) {
+  res.status = code;
+  res.set_content(error_json(message), "application/json");
+}
+
+int64_t id_of(const httplib::Request& req) { return std::stoll(req.matches[1].str()); }
+
+// Query parameters of /api/jobs and /api/events as a ListJobs request; an
+// empty string when they are valid, else the error naming the parameter.
+std::string list_request(const httplib::Request& req, v1::ListJobsRequest& out) {
+  if (req.has_param("state") && !req.get_param_value("state").empty()) {
+    v1::JobState state;
+    if (!v1::JobState_Parse(req.get_param_value("state"), &state)) {
+      return "state = '" + req.get_param_value("state") +
+             "' is not a job state: allowed QUEUED, RUNNING, SUCCEEDED, FAILED, CANCELLED";
+    }
+    out.set_state(state);
+  }
+  try {
+    if (req.has_param("sweep") && !req.get_param_value("sweep").empty()) {
+      out.set_sweep_id(std::stoll(req.get_param_value("sweep")));
+    }
+    if (req.has_param("page_size")) out.set_page_size(std::stoi(req.get_param_value("page_size")));
+    if (req.has_param("after")) out.set_page_after_id(std::stoll(req.get_param_value("after")));
+  } catch (const std::exception&) {
+    return "sweep, page_size and after are whole numbers";
+  }
+  if (req.has_param("kind")) out.set_kind(req.get_param_value("kind"));
+  return "";
+}
+
+bool write_event(httplib::DataSink& sink, const std::string& data) {
+  const std::string frame = "data: " + data + "\n\n";
+  return sink.write(frame.data(), frame.size());
+}
+
+}  // namespace
+
+Gateway::Gateway(GatewayOptions options)
+    : options_(std::move(options)),
+      stub_(v1::Snowpile::NewStub(grpc::CreateChannel(options_.server, grpc::InsecureChannelCredentials()))),
+      http_(std::make_unique<httplib::Server>()) {
+  // Each open event stream holds a thread: room for many dashboards.
+  http_->new_task_queue = [] { return new httplib::ThreadPool(64); };
+  routes();
+}
+
+Gateway::~Gateway() { stop(); }
+
+int Gateway::bind(const std::string& host, int port) {
+  if (port == 0) return http_->bind_to_any_port(host);
+  return http_->bind_to_port(host, port) ? port : -1;
+}
+
+void Gateway::serve() { http_->listen_after_bind(); }
+
+void Gateway::stop() {
+  stopping_ = true;
+  if (http_->is_running()) http_->stop();
+}
+
+void Gateway::prepare(grpc::ClientContext& context) const {
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  if (!options_.token.empty()) context.AddMetadata("authorization", "Bearer " + options_.token);
+}
+
+void Gateway::routes() {
+  auto& http = *http_;
+  auto log = spdlog::get("web");
+  http.set_default_headers({{"X-Content-Type-Options", "nosniff"},
+                            {"Content-Security-Policy", "default-src 'self'; img-src 'self' data:"},
+                            {"Cache-Control", "no-store"}});
+  if (!options_.static_dir.empty() && !http.set_mount_point("/", options_.static_dir)) {
+    throw std::runtime_error("--static-dir '" + options_.static_dir + "' is not a folder");
+  }
+  http.set_logger([log](const httplib::Request& req, const httplib::Response& res) {
+    if (log) log->debug("{} {} -> {}", req.method, req.path, res.status);
+  });
+
+  http.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
+    // Never the token itself: only whether the dashboard may change anything.
+    res.set_content(std::string("{\"read_only\":") + (options_.token.empty() ? "true" : "false") + ",\"server\":\"" +
+                        options_.server + "\"}",
+                    "application/json");
+  });
+
+  http.Get("/api/jobs", [this](const httplib::Request& req, httplib::Response& res) {
+    v1::ListJobsRequest request;
+    if (const auto error = list_request(req, request); !error.empty()) return refuse(res, 400, error);
+    v1::ListJobsResponse response;
+    grpc::ClientContext context;
+    prepare(context);
+    reply(res, stub_->ListJobs(&context, request, &response), response);
+  });
+
+  http.Get(R"(/api/jobs/(\d+))", [this](const httplib::Request& req, httplib::Response& res) {
+    v1::GetJobRequest request;
+    request.set_job_id(id_of(req));
+    v1::Job job;
+    grpc::ClientContext context;
+    prepare(context);
+    reply(res, stub_->GetJob(&context, request, &job), job);
+  });
+
+  http.Get(R"(/api/jobs/(\d+)/particles)", [this](const httplib::Request& req, httplib::Response& res) {
+    v1::GetParticlesRequest request;
+    request.set_job_id(id_of(req));
+    if (req.has_param("max")) {
+      try {
+        request.set_max_particles(static_cast<uint32_t>(std::stoul(req.get_param_value("max"))));
+      } catch (const std::exception&) {
+        return refuse(res, 400, "max = '" + req.get_param_value("max") + "' is not a whole number of particles");
+      }
+    }
+    v1::Particles particles;
+    grpc::ClientContext context;
+    prepare(context);
+    reply(res, stub_->GetParticles(&context, request, &particles), particles);
+  });
+
+  // A job's progress as Server-Sent Events (the JobEvent JSON), until it ends.
+  http.Get(R"(/api/jobs/(\d+)/events)", [this](const httplib::Request& req, httplib::Response& res) {
+    const int64_t id = id_of(req);
+    res.set_chunked_content_provider("text/event-stream", [this, id](size_t, httplib::DataSink& sink) {
+      // Streams of a few seconds each, so that a dashboard that went away while
+      // the job waited in the queue frees its thread.
+      while (!stopping_ && sink.is_writable()) {
+        v1::WatchJobRequest request;
+        request.set_job_id(id);
+        grpc::ClientContext context;
+        prepare(context);
+        context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+        auto reader = stub_->WatchJob(&context, request);
+        v1::JobEvent event;
+        bool final = false;
+        while (!stopping_ && reader->Read(&event)) {
+          if (!write_event(sink, to_json(event))) {
+            context.TryCancel();
+            break;
+          }
+          final = event.final();
+        }
+        const auto status = reader->Finish();
+        if (final || (!status.ok() && status.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED &&
+                      status.error_code() != grpc::StatusCode::CANCELLED)) {
+          if (!status.ok()) write_event(sink, error_json(status.error_message()));
+          break;
+        }
+      }
+      sink.done();
+      return true;
+    });
+  });
+
+  // The job list (as GET /api/jobs with the same filters) whenever it changes.
+  http.Get("/api/events", [this](const httplib::Request& req, httplib::Response& res) {
+    v1::ListJobsRequest request;
+    if (const auto error = list_request(req, request); !error.empty()) return refuse(res, 400, error);
+    res.set_chunked_content_provider("text/event-stream", [this, request](size_t, httplib::DataSink& sink) {
+      std::string last;
+      auto quiet_since = std::chrono::steady_clock::now();
+      while (!stopping_ && sink.is_writable()) {
+        v1::ListJobsResponse response;
+        grpc::ClientContext context;
+        prepare(context);
+        const auto status = stub_->ListJobs(&context, request, &response);
+        const std::string now = status.ok() ? to_json(response) : error_json(status.error_message());
+        bool ok = true;
+        if (now != last) {
+          ok = write_event(sink, now);
+          last = now;
+          quiet_since = std::chrono::steady_clock::now();
+        } else if (std::chrono::steady_clock::now() - quiet_since > std::chrono::seconds(10)) {
+          ok = sink.write(": keep-alive\n\n", 14);  // finds a dashboard that went away
+          quiet_since = std::chrono::steady_clock::now();
+        }
+        if (!ok) break;
+        std::this_thread::sleep_for(std::chrono::duration<double>(options_.poll_interval_s));
+      }
+      sink.done();
+      return true;
+    });
+  });
+
+  http.Get(R"(/api/sweeps/(\d+))", [this](const httplib::Request& req, httplib::Response& res) {
+    v1::GetSweepRequest request;
+    request.set_sweep_id(id_of(req));
+    v1::Sweep sweep;
+    grpc::ClientContext context;
+    prepare(context);
+    reply(res, stub_->GetSweep(&context, request, &sweep), sweep);
+  });
+
+  http.Get(R"(/api/sweeps/(\d+)\.csv)", [this](const httplib::Request& req, httplib::Response& res) {
+    v1::GetSweepRequest request;
+    request.set_sweep_id(id_of(req));
+    v1::Sweep sweep;
+    grpc::ClientContext context;
+    prepare(context);
+    const auto status = stub_->GetSweep(&context, request, &sweep);
+    if (!status.ok()) return reply(res, status, sweep);
+    res.set_header("Content-Disposition", "attachment; filename=\"sweep-" + req.matches[1].str() + ".csv\"");
+    res.set_content(client::sweep_csv(sweep), "text/csv");
+  });
+
+  // Requests that change state: only with a token configured, and only from a
+  // caller that presents it (the browser asks its user; the gateway never sends it).
+  auto authorized = [this](const httplib::Request& req, httplib::Response& res) {
+    if (options_.token.empty()) {
+      refuse(res, 403, "read-only dashboard: snowpile-web was started without --token-file");
+      return false;
+    }
+    if (!auth::bearer_matches(req.get_header_value("Authorization"), options_.token)) {
+      refuse(res, 403, "this request changes state: send Authorization: Bearer <the daemon's token>");
+      return false;
+    }
+    return true;
+  };
+  auto parse = [](const httplib::Request& req, httplib::Response& res, google::protobuf::Message& message) {
+    const auto status = google::protobuf::util::JsonStringToMessage(req.body, &message);
+    if (!status.ok()) refuse(res, 400, "request body: " + std::string(status.message()));
+    return status.ok();
+  };
+
+  http.Post("/api/jobs", [this, authorized, parse](const httplib::Request& req, httplib::Response& res) {
+    v1::SubmitJobRequest request;
+    if (!authorized(req, res) || !parse(req, res, request)) return;
+    v1::SubmitJobResponse response;
+    grpc::ClientContext context;
+    prepare(context);
+    reply(res, stub_->SubmitJob(&context, request, &response), response);
+  });
+
+  http.Post("/api/sweeps", [this, authorized, parse](const httplib::Request& req, httplib::Response& res) {
+    v1::SubmitSweepRequest request;
+    if (!authorized(req, res) || !parse(req, res, request)) return;
+    v1::SubmitSweepResponse response;
+    grpc::ClientContext context;
+    prepare(context);
+    reply(res, stub_->SubmitSweep(&context, request, &response), response);
+  });
+
+  http.Post(R"(/api/jobs/(\d+)/cancel)", [this, authorized](const httplib::Request& req, httplib::Response& res) {
+    if (!authorized(req, res)) return;
+    v1::CancelJobRequest request;
+    request.set_job_id(id_of(req));
+    v1::CancelJobResponse response;
+    grpc::ClientContext context;
+    prepare(context);
+    reply(res, stub_->CancelJob(&context, request, &response), response);
+  });
+
+  // Any other method that could change state: refused the same way.
+  auto other = [authorized](const httplib::Request& req, httplib::Response& res) {
+    if (authorized(req, res)) refuse(res, 404, req.method + " " + req.path + " is not part of the dashboard's API");
+  };
+  http.Post(".*", other);
+  http.Put(".*", other);
+  http.Patch(".*", other);
+  http.Delete(".*", other);
+}
+
+}  // namespace snowpile::web
