@@ -10,6 +10,7 @@ endif()
 
 option(SNOWPILE_BUILD_TESTS "Build tests" ON)
 option(SNOWPILE_NATIVE "Tune for this CPU (-march=native)" OFF)
+option(SNOWPILE_FUZZ "Build the libFuzzer targets (clang; the fuzz preset)" OFF)
 
 # The core version is part of a job's identity (DESIGN.md, "The service").
 set(SNOWPILE_CORE_VERSION "${PROJECT_VERSION}")
@@ -42,4 +43,7 @@ add_subdirectory(client)
 add_subdirectory(web)
 if(SNOWPILE_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(SNOWPILE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -4,3 +4,4 @@ target_link_libraries(snowpile_tables PUBLIC snowpile_service_proto)
 
 add_executable(snowpile main.cpp progress_bar.cpp remote.cpp)
 target_link_libraries(snowpile PRIVATE snowpile_jobs snowpile_tables snowpile_service_proto CLI11::CLI11)
+install(TARGETS snowpile RUNTIME DESTINATION bin)

@@ -213,7 +213,9 @@ int main(int argc, char** argv) {
       "  snowpile run pulloff --set pulloff.contact.jkr_detachment=JKR_DETACH_MAX_TENSION\n"
       "  snowpile run impact --print-spec                      every field with its default\n"
       "  snowpile presets                                      shipped presets\n"
-      "  snowpiled & snowpile submit --preset quick --watch    the same through the daemon"};
+      "  snowpiled & snowpile submit --preset quick --watch    the same through the daemon\n\n"
+      "Exit codes: 0 ok, 2 bad input (the message names the field and its range), 3 daemon\n"
+      "unreachable, 4 job failed or cancelled, 5 not authorized (no or wrong token), 130 interrupted."};
   app.require_subcommand(1);
 
   auto* run = app.add_subcommand("run", "run one job in this process and print its result");
@@ -260,9 +262,12 @@ int main(int argc, char** argv) {
   snowpile::client::Remote remote;
   if (const char* env = std::getenv("SNOWPILE_SERVER"); env && *env) remote.server = env;
   if (const char* env = std::getenv("SNOWPILE_TOKEN"); env && *env) remote.token = env;
+  if (const char* env = std::getenv("SNOWPILE_TLS_CA"); env && *env) remote.tls_ca_file = env;
   auto add_remote = [&](CLI::App* cmd) {
     cmd->add_option("--server", remote.server, "daemon address (default 127.0.0.1:50051 or $SNOWPILE_SERVER)");
     cmd->add_option("--token", remote.token, "bearer token (default $SNOWPILE_TOKEN)");
+    cmd->add_option("--tls-ca", remote.tls_ca_file, "PEM roots to check a TLS daemon by (default $SNOWPILE_TLS_CA)")
+        ->check(CLI::ExistingFile);
     cmd->add_flag("--json", remote.json, "protobuf JSON output");
   };
   auto* submit = app.add_subcommand("submit", "submit a job to the daemon; prints its id");

@@ -5,6 +5,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 
 #include "client/progress_bar.h"
 #include "client/tables.h"
@@ -15,10 +17,16 @@ namespace snowpile::client {
 
 namespace {
 
-constexpr int kOk = 0, kBadInput = 2, kUnreachable = 3, kJobFailed = 4;
+constexpr int kOk = 0, kBadInput = 2, kUnreachable = 3, kJobFailed = 4, kNotAuthorized = 5;
 
 std::unique_ptr<v1::Snowpile::Stub> stub(const Remote& r) {
-  return v1::Snowpile::NewStub(grpc::CreateChannel(r.server, grpc::InsecureChannelCredentials()));
+  if (r.tls_ca_file.empty()) {
+    return v1::Snowpile::NewStub(grpc::CreateChannel(r.server, grpc::InsecureChannelCredentials()));
+  }
+  std::ifstream in(r.tls_ca_file);
+  grpc::SslCredentialsOptions tls;
+  tls.pem_root_certs.assign(std::istreambuf_iterator<char>(in), {});
+  return v1::Snowpile::NewStub(grpc::CreateChannel(r.server, grpc::SslCredentials(tls)));
 }
 
 void prepare(grpc::ClientContext& ctx, const Remote& r, int deadline_s = 30) {
@@ -32,7 +40,10 @@ int fail(const Remote& r, const grpc::Status& s) {
     case grpc::StatusCode::UNAVAILABLE:
     case grpc::StatusCode::DEADLINE_EXCEEDED: return kUnreachable;
     case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
     case grpc::StatusCode::NOT_FOUND: return kBadInput;
+    case grpc::StatusCode::UNAUTHENTICATED:
+    case grpc::StatusCode::PERMISSION_DENIED: return kNotAuthorized;
     default: return kJobFailed;
   }
 }

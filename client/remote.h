@@ -10,11 +10,12 @@ namespace snowpile::client {
 struct Remote {
   std::string server = "127.0.0.1:50051";
   std::string token;
+  std::string tls_ca_file;  // PEM roots: talk TLS to a daemon started with --tls-cert
   bool json = false;
 };
 
-/// Each returns the process exit code: 0 ok, 2 bad input, 3 server unreachable,
-/// 4 job failed.
+/// Each returns the process exit code: 0 ok, 2 bad input (or too large), 3 server
+/// unreachable, 4 job failed, 5 not authorized (no or wrong token).
 int submit(const Remote& r, const v1::JobSpec& spec, int64_t priority, bool rerun, bool watch);
 int status(const Remote& r, int64_t id);
 int watch(const Remote& r, int64_t id);

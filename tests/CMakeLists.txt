@@ -18,6 +18,7 @@ snowpile_test_suite(validation_tests validation ${validation_sources})
 snowpile_test_suite(slow_tests slow ${CMAKE_CURRENT_SOURCE_DIR}/validation/thesis_preset_test.cpp)
 
 add_subdirectory(e2e)
+add_subdirectory(bench)
 
 # The real daemon on a free loopback port, driven by the CLI and by grpcio.
 add_test(NAME DaemonCli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/daemon_cli_test.sh
@@ -31,3 +32,23 @@ add_test(NAME WebDashboard COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOU
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/web)
 set_tests_properties(WebDashboard PROPERTIES LABELS web TIMEOUT 600
   ENVIRONMENT "OMP_NUM_THREADS=1;SNOWPILE_BUILD_DIR=${PROJECT_BINARY_DIR};SNOWPILE_WEB_ARTIFACTS=${CMAKE_CURRENT_BINARY_DIR}/web-artifacts")
+
+# Reliability (issue 7): kill -9 under load, resume from a checkpoint, load with
+# dropping watchers, tokens and TLS on a non-loopback address. Debian's python3
+# has grpcio; the stubs are generated into build/python.
+set(snowpile_py_env "OMP_NUM_THREADS=1;SNOWPILE_BUILD_DIR=${PROJECT_BINARY_DIR}")
+foreach(py crash resume load bad_inputs)
+  add_test(NAME Reliability.${py} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/${py}_test.py)
+  set_tests_properties(Reliability.${py} PROPERTIES LABELS integration TIMEOUT 600 ENVIRONMENT "${snowpile_py_env}")
+endforeach()
+add_test(NAME Reliability.auth COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/auth_test.sh
+         $<TARGET_FILE:snowpiled> $<TARGET_FILE:snowpile>)
+set_tests_properties(Reliability.auth PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# The spec fuzzer (clang + libFuzzer + sanitizers, its own build folder
+# build-fuzz), for a bounded number of inputs.
+add_test(NAME FuzzSpec COMMAND bash ${PROJECT_SOURCE_DIR}/tests/fuzz/run.sh 20000)
+set_tests_properties(FuzzSpec PROPERTIES LABELS fuzz TIMEOUT 900)
+add_test(NAME DeployUnits COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/deploy_units_test.sh
+         ${PROJECT_SOURCE_DIR} $<TARGET_FILE:snowpiled> $<TARGET_FILE:snowpile-web>)
+set_tests_properties(DeployUnits PROPERTIES LABELS unit SKIP_RETURN_CODE 77)

@@ -101,6 +101,7 @@ Gateway::Gateway(GatewayOptions options)
       http_(std::make_unique<httplib::Server>()) {
   // Each open event stream holds a thread: room for many dashboards.
   http_->new_task_queue = [] { return new httplib::ThreadPool(64); };
+  http_->set_payload_max_length(1 << 20);  // a job spec is a few kB
   routes();
 }
 

@@ -8,6 +8,9 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
@@ -34,8 +37,18 @@ std::string default_state_dir() {
   return "./snowpile-state";
 }
 
+// Only literal loopback addresses count: a host name such as "127.example.com"
+// may resolve anywhere.
 bool is_loopback(const std::string& listen) {
-  return listen.rfind("127.", 0) == 0 || listen.rfind("localhost:", 0) == 0 || listen.rfind("[::1]:", 0) == 0;
+  const auto colon = listen.rfind(':');
+  if (colon == std::string::npos) return false;
+  std::string host = listen.substr(0, colon);
+  if (host == "localhost") return true;
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  in_addr v4{};
+  if (inet_pton(AF_INET, host.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+  in6_addr v6{};
+  return inet_pton(AF_INET6, host.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
 }
 
 }  // namespace
@@ -45,6 +58,7 @@ int main(int argc, char** argv) {
   std::string listen = "127.0.0.1:50051", db_path, token_file, log_level = "info", output_root, log_file;
   std::string tls_cert, tls_key;
   int workers = 1, threads_per_job = 0;
+  double checkpoint_interval_s = 60.0;
   app.set_config("--config", "", "a config file (TOML or INI: the long flag names as keys)");
   app.add_option("--listen", listen, "address:port (default 127.0.0.1:50051; port 0 picks a free one and prints it)");
   app.add_option("--db", db_path, "SQLite file (default $XDG_STATE_HOME/snowpile/snowpile.db)");
@@ -56,6 +70,9 @@ int main(int argc, char** argv) {
   app.add_option("--tls-key", tls_key, "PEM private key of --tls-cert");
   app.add_option("--log-file", log_file, "also log here (default: <db folder>/snowpiled.log)");
   app.add_option("--output-root", output_root, "particle files of repose jobs go to <root>/<job id>/ (default: <db folder>/output; 'none': none)");
+  app.add_option("--checkpoint-interval-s", checkpoint_interval_s,
+                 "wall seconds between checkpoints of a running repose job, which a restart resumes from")
+      ->check(CLI::Range(0.1, 86400.0));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
   CLI11_PARSE(app, argc, argv);
@@ -95,12 +112,14 @@ int main(int argc, char** argv) {
     }
     snowpile::store::JobStore store(db_path);
     spdlog::get("store")->info("opened {} (schema {})", db_path, store.schema_version());
-    snowpile::jobs::JobQueue queue(store, {workers, 1.0, output_root, threads_per_job});
+    snowpile::jobs::JobQueue queue(store, {workers, 1.0, output_root, threads_per_job, checkpoint_interval_s});
     snowpile::rpc::SnowpileService service(queue, token);
 
     grpc::EnableDefaultHealthCheckService(true);
     grpc::reflection::InitProtoReflectionServerBuilderPlugin();
     grpc::ServerBuilder builder;
+    // A job spec is a few kB: a request above 1 MiB is refused (RESOURCE_EXHAUSTED).
+    builder.SetMaxReceiveMessageSize(1 << 20);
     int port = 0;
     std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
     if (!tls_cert.empty()) {

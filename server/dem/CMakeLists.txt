@@ -4,6 +4,7 @@ add_library(snowpile_dem STATIC
   contact/pair_model.cpp
   freezing/freezer.cpp
   insertion/hopper.cpp
+  io/checkpoint.cpp
   io/particles_io.cpp
   metrics/pile.cpp
   integrate/rotation.cpp

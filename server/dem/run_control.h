@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 
 namespace snowpile::dem {
 
@@ -27,6 +28,12 @@ struct RunControl {
   const std::atomic<bool>* cancel = nullptr;
   ProgressObserver* observer = nullptr;
   double report_interval_s = 0.5;  // wall-clock seconds between progress reports
+  /// Scenes that support it (repose) save their state here every
+  /// `checkpoint_interval_s` of wall time, and resume from it when it holds the
+  /// state of the same `checkpoint_key` (the canonical spec). Empty path: none.
+  std::string checkpoint_path;
+  std::string checkpoint_key;
+  double checkpoint_interval_s = 60.0;
 };
 
 /// Thrown when the cancel token was set; the scene stops between two steps.

@@ -319,11 +319,12 @@ void Simulation::compute_forces() {
   stats_.max_overlap_m = std::max(stats_.max_overlap_m, max_overlap);
   stats_.last_max_overlap_ratio = max_ratio;
   if (max_ratio > config_.max_overlap_ratio) {
+    const uint32_t body = deepest_overlap_body();
     std::ostringstream msg;
     msg << "overlap of " << max_ratio * 100.0 << "% of a radius exceeds the limit of "
-        << config_.max_overlap_ratio * 100.0 << "% at step " << stats_.steps
-        << " (time step too large for the impact speed, or stiffness too low)";
-    throw NumericalFault(FaultKind::kExcessiveOverlap, stats_.steps, deepest_overlap_body(), msg.str());
+        << config_.max_overlap_ratio * 100.0 << "% at step " << stats_.steps << " on particle " << body << " (id "
+        << bodies_.id[body] << ") (time step too large for the impact speed, or stiffness too low)";
+    throw NumericalFault(FaultKind::kExcessiveOverlap, stats_.steps, body, msg.str());
   }
   for (size_t b = 0; b < nb; ++b) {
     if (!bodies_.force[b].allFinite() || !bodies_.torque[b].allFinite() || !bodies_.pos[b].allFinite()) {
@@ -536,6 +537,51 @@ void Simulation::step() {
   stats_.neighbor_builds = neighbors_.builds();
   if (config_.energy_check_interval_steps > 0 && stats_.steps % config_.energy_check_interval_steps == 0) {
     check_energy();
+  }
+}
+
+void Simulation::save_state(StateWriter& out) const {
+  out.put(static_cast<uint64_t>(walls_.size()));
+  const auto& b = bodies_;
+  out.put(b.pos), out.put(b.vel), out.put(b.force), out.put(b.torque), out.put(b.omega), out.put(b.ang_mom);
+  out.put(b.orientation), out.put(b.inertia), out.put(b.mass), out.put(b.volume_radius), out.put(b.motion);
+  out.put(b.first_sphere), out.put(b.sphere_count), out.put(b.type), out.put(b.id);
+  const auto& s = spheres_;
+  out.put(s.pos), out.put(s.offset), out.put(s.radius), out.put(s.body), out.put(s.material);
+  neighbors_.save_state(out);
+  out.put(wall_states_), out.put(vel_est_), out.put(omega_est_);
+  out.put(stats_);
+  out.put(forces_ready_), out.put(energy_reference_j_), out.put(energy_scale_j_), out.put(wake_speed_m_s_);
+  out.put(next_body_id_), out.put(wake_);
+}
+
+void Simulation::load_state(StateReader& in) {
+  uint64_t walls = 0;
+  in.get(walls);
+  if (walls != walls_.size()) {
+    throw CheckpointError("checkpoint has " + std::to_string(walls) + " walls, the scene " +
+                          std::to_string(walls_.size()));
+  }
+  auto& b = bodies_;
+  in.get(b.pos), in.get(b.vel), in.get(b.force), in.get(b.torque), in.get(b.omega), in.get(b.ang_mom);
+  in.get(b.orientation), in.get(b.inertia), in.get(b.mass), in.get(b.volume_radius), in.get(b.motion);
+  in.get(b.first_sphere), in.get(b.sphere_count), in.get(b.type), in.get(b.id);
+  auto& s = spheres_;
+  in.get(s.pos), in.get(s.offset), in.get(s.radius), in.get(s.body), in.get(s.material);
+  neighbors_.load_state(in);
+  in.get(wall_states_), in.get(vel_est_), in.get(omega_est_);
+  in.get(stats_);
+  in.get(forces_ready_), in.get(energy_reference_j_), in.get(energy_scale_j_), in.get(wake_speed_m_s_);
+  in.get(next_body_id_), in.get(wake_);
+  const size_t n = b.pos.size();
+  for (const auto* v : {&b.vel, &b.force, &b.torque, &b.omega, &b.ang_mom, &b.inertia}) {
+    if (v->size() != n) throw CheckpointError("checkpoint is corrupt: body arrays differ in length");
+  }
+  if (b.orientation.size() != n || b.mass.size() != n || b.motion.size() != n || b.first_sphere.size() != n ||
+      b.sphere_count.size() != n || b.type.size() != n || b.id.size() != n || b.volume_radius.size() != n ||
+      s.offset.size() != s.pos.size() || s.radius.size() != s.pos.size() || s.body.size() != s.pos.size() ||
+      s.material.size() != s.pos.size()) {
+    throw CheckpointError("checkpoint is corrupt: body or sphere arrays differ in length");
   }
 }
 

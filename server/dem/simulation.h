@@ -10,6 +10,7 @@
 #include "server/dem/clump.h"
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/forces/drag.h"
+#include "server/dem/io/checkpoint.h"
 #include "server/dem/materials.h"
 #include "server/dem/neighbor/verlet_list.h"
 #include "server/dem/particles.h"
@@ -127,6 +128,12 @@ class Simulation {
   const InteractionTable& interactions() const { return interactions_; }
   const SimulationStats& stats() const { return stats_; }
   double time_s() const { return stats_.simulated_time_s; }
+
+  /// The whole mutable state (bodies, spheres, neighbor list with contact
+  /// history, wall contacts, counters): restored into a Simulation built with the
+  /// same config, interactions and walls, the run goes on bit for bit.
+  void save_state(StateWriter& out) const;
+  void load_state(StateReader& in);
 
   double kinetic_energy_j() const;
   /// Kinetic plus gravitational potential energy.

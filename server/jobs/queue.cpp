@@ -217,6 +217,7 @@ void JobQueue::run_one(int64_t id) {
   control.report_interval_s = std::min(0.5, options_.progress_interval_s);
   store::JobState final_state = store::JobState::kSucceeded;
   std::string error;
+  std::optional<store::ResultRecord> saved;
   try {
     const auto record = store_.job(id);
     v1::JobSpec spec = parse_spec_json(record->spec_json);
@@ -226,8 +227,13 @@ void JobQueue::run_one(int64_t id) {
       if (spec.has_impact()) spec.mutable_impact()->mutable_numerics()->set_threads(options_.threads_per_job);
       if (spec.has_pulloff()) spec.mutable_pulloff()->mutable_numerics()->set_threads(options_.threads_per_job);
     }
-    std::string out_dir;
-    out_dir = output_dir(id);
+    const std::string out_dir = output_dir(id);
+    if (!out_dir.empty() && spec.has_repose()) {
+      std::filesystem::create_directories(out_dir);
+      control.checkpoint_path = out_dir + "/checkpoint.bin";
+      control.checkpoint_key = to_json(spec);  // the spec as it runs, thread budget included
+      control.checkpoint_interval_s = options_.checkpoint_interval_s;
+    }
     const v1::JobResult result = run_job(spec, control, out_dir);
     store::ResultRecord r;
     r.result_json = to_json(result);
@@ -237,7 +243,10 @@ void JobQueue::run_one(int64_t id) {
       r.bulk_density_kg_m3 = result.repose().bulk_density_kg_m3();
     }
     r.wall_time_s = result.stats().wall_time_s();
-    store_.save_result(id, r);
+    if (result.stats().resumed_from_s() >= 0.0 && result.has_repose()) {
+      store_.append_log(id, "info", "resumed from its checkpoint at t = " + std::to_string(result.stats().resumed_from_s()) + " s");
+    }
+    saved = std::move(r);
   } catch (const dem::Cancelled&) {
     final_state = store::JobState::kCancelled;
     error = "cancelled";
@@ -258,9 +267,14 @@ void JobQueue::run_one(int64_t id) {
     // Cancelled by shutdown, not by a user: it runs again after a restart.
     requeue = final_state == store::JobState::kCancelled && stopping_;
   }
-  store_.set_state(id, requeue ? store::JobState::kQueued : final_state, requeue ? "" : error);
-  store_.append_log(id, final_state == store::JobState::kSucceeded ? "info" : "warn",
-                    requeue ? "interrupted by shutdown; queued again" : (error.empty() ? "succeeded" : error));
+  store_.finish(id, requeue ? store::JobState::kQueued : final_state, requeue ? "" : error,
+                requeue ? std::nullopt : saved, final_state == store::JobState::kSucceeded ? "info" : "warn",
+                requeue ? "interrupted by shutdown; queued again" : (error.empty() ? "succeeded" : error));
+  // A job that ended keeps no checkpoint; one that is queued again resumes from it.
+  if (!requeue && !control.checkpoint_path.empty()) {
+    std::error_code ignored;
+    std::filesystem::remove(control.checkpoint_path, ignored);
+  }
   if (auto log = spdlog::get("jobs")) {
     log->info("job {} {}{}{}", id, store::to_string(requeue ? store::JobState::kQueued : final_state),
               error.empty() ? "" : ": ", error);

@@ -30,6 +30,7 @@ struct QueueOptions {
   double progress_interval_s = 1.0;  // store writes of progress, at most this often
   std::string output_root;           // per-job particle files under output_root/<id>/ ("" for none)
   int threads_per_job = 0;           // > 0: overrides each spec's numerics.threads when it runs
+  double checkpoint_interval_s = 60.0;  // wall seconds between checkpoints of a repose job (needs output_root)
 };
 
 struct SubmitOutcome {

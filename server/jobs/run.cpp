@@ -47,6 +47,7 @@ void fill_stats(v1::RunStats& out, const dem::SimulationStats& s, double wall_ti
                 double modulus_scale, uint32_t threads) {
   out.set_simulated_time_s(s.simulated_time_s);
   out.set_steps(s.steps);
+  out.set_resumed_from_s(-1.0);
   out.set_wall_time_s(wall_time_s);
   out.set_particle_steps_per_s(wall_time_s > 0.0 ? static_cast<double>(s.particle_steps) / wall_time_s : 0.0);
   out.set_max_overlap_ratio(s.max_overlap_ratio);
@@ -105,6 +106,8 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     result.mutable_stats()->set_particles_created(o.created);
     result.mutable_stats()->set_particles_deleted(o.deleted);
     result.mutable_stats()->set_particles_frozen(o.frozen_at_end);
+    result.mutable_stats()->set_resumed_from_s(o.resumed_from_s);
+    result.mutable_stats()->set_checkpoints_written(o.checkpoints_written);
     double r_min = 1e300;
     for (const auto& type : scene.types) r_min = std::min(r_min, type.radius_m);
     add_report(result, t.particle_material().name(), t.particle_material().name(), scene.sim.contact, scene.particle,

@@ -118,6 +118,7 @@ void default_numerics(v1::Numerics& n) {
   if (!n.has_youngs_modulus_scale()) n.set_youngs_modulus_scale(1.0);
   if (!n.has_max_overlap_ratio()) n.set_max_overlap_ratio(0.05);
   if (!n.has_threads()) n.set_threads(1);
+  if (!n.has_rescale_rolling_friction()) n.set_rescale_rolling_friction(false);
 }
 
 void check_material(const std::string& path, const v1::Material& m) {
@@ -477,10 +478,38 @@ void validate_repose(const v1::ReposeScene& t) {
 
 }  // namespace
 
+// The step count a run may take: its max time over the step.
+void check_steps(const std::string& kind, const std::string& max_time_path, double max_time_s,
+                 const TimeStepPlan& plan) {
+  const double steps = max_time_s / plan.time_step_s;
+  if (steps > kMaxSteps) {
+    throw LimitError(max_time_path, max_time_path + " = " + fmt(max_time_s) + " needs " + fmt(steps) +
+                                        " steps of " + fmt(plan.time_step_s) + " s: allowed [1, " + fmt(kMaxSteps) +
+                                        "] steps; shorten the run or raise " + kind +
+                                        ".numerics.time_step_fraction or youngs_modulus_scale");
+  }
+}
+
 void validate(const v1::JobSpec& spec) {
   if (spec.has_repose()) {
     validate_repose(spec.repose());
-    to_repose_scene(spec);  // the time-step check
+    TimeStepPlan plan;
+    to_repose_scene(spec, &plan);  // the time-step check
+    const auto& t = spec.repose();
+    double rate = 0.0;
+    for (const auto& type : t.particle_types()) rate += type.creation_rate_per_s();
+    const double created = rate * t.stop().max_time_s();
+    if (created > kMaxParticlesCreated) {
+      throw LimitError("repose.stop.max_time_s", "repose.stop.max_time_s = " + fmt(t.stop().max_time_s()) + " at " +
+                                                     fmt(rate) + " particles/s creates up to " + fmt(created) +
+                                                     " particles: allowed [0, " + fmt(kMaxParticlesCreated) + "]");
+    }
+    check_steps("repose", "repose.stop.max_time_s", t.stop().max_time_s(), plan);
+    if (t.frame_interval_s() > 0.0 && t.stop().max_time_s() / t.frame_interval_s() > kMaxFrames) {
+      throw LimitError("repose.frame_interval_s", "repose.frame_interval_s = " + fmt(t.frame_interval_s()) +
+                                                      " writes up to " + fmt(t.stop().max_time_s() / t.frame_interval_s()) +
+                                                      " frames: allowed [0, " + fmt(kMaxFrames) + "]");
+    }
     return;
   }
   if (spec.has_impact()) {
@@ -504,7 +533,9 @@ void validate(const v1::JobSpec& spec) {
     if (t.shape() == v1::SHAPE_CLUMP3 && t.target() == v1::TARGET_SPHERE) {
       throw SpecError(p + ".shape", "impact.shape = SHAPE_CLUMP3 is supported against TARGET_WALL only");
     }
-    to_impact_scene(spec);  // the time-step check
+    TimeStepPlan plan;
+    const auto scene = to_impact_scene(spec, &plan);  // the time-step check
+    check_steps("impact", "impact.max_time_s", scene.max_time_s, plan);
   } else if (spec.has_pulloff()) {
     const auto& t = spec.pulloff();
     const std::string p = "pulloff";
@@ -627,9 +658,10 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
   c.particle = to_material(t.particle_material(), s);
   c.wall = to_material(t.wall_material(), s);
   const std::string ice = t.particle_material().name(), wall = t.wall_material().name();
+  const double rolling_rescale = t.numerics().rescale_rolling_friction() ? std::pow(s, -0.4) : 1.0;
   for (const auto& in : t.interactions()) {
     const dem::PairInput pair{scaled_adhesion(in.work_of_adhesion_j_m2(), s), in.sliding_friction(),
-                              in.rolling_friction(), in.has_restitution() ? in.restitution() : 1.0};
+                              in.rolling_friction() * rolling_rescale, in.has_restitution() ? in.restitution() : 1.0};
     const bool is_pp = in.material_a() == ice && in.material_b() == ice;
     (is_pp ? c.particle_particle : c.particle_wall) = pair;
   }

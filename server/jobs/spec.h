@@ -22,6 +22,19 @@ class SpecError : public std::runtime_error {
   std::string field_;
 };
 
+/// A spec that is valid but larger than one job may be (particles, steps,
+/// frames, sweep size): the service answers RESOURCE_EXHAUSTED.
+class LimitError : public SpecError {
+ public:
+  using SpecError::SpecError;
+};
+
+/// Job-size limits: a thesis pile creates about 7.5e4 particles in 2e7 steps.
+constexpr double kMaxParticlesCreated = 2e6;
+constexpr double kMaxSteps = 1e9;
+constexpr double kMaxFrames = 1e4;
+constexpr size_t kMaxSweepJobs = 10000;
+
 /// Parses a scene file: the protobuf JSON mapping of JobSpec. Unknown fields are
 /// refused by name.
 v1::JobSpec parse_spec_json(const std::string& json);

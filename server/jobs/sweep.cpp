@@ -20,7 +20,7 @@ std::vector<SweepPoint> expand_sweep(const v1::JobSpec& base, const std::vector<
   }
   repeats = std::max(1u, repeats);
   if (points * repeats > max_jobs) {
-    throw SpecError("axes", "the sweep has " + std::to_string(points * repeats) + " jobs: allowed [1, " +
+    throw LimitError("axes", "the sweep has " + std::to_string(points * repeats) + " jobs: allowed [1, " +
                                 std::to_string(max_jobs) + "]");
   }
   // An axis must name a field of the job's kind: set it on the base once with its

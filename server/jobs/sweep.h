@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "server/jobs/spec.h"
 #include "snowpile/v1/spec.pb.h"
 
 namespace snowpile::jobs {
@@ -23,6 +24,6 @@ struct SweepPoint {
 /// lengths, too many jobs) or the field a point puts out of range. Every point is
 /// validated before any is returned.
 std::vector<SweepPoint> expand_sweep(const v1::JobSpec& base, const std::vector<Axis>& axes, bool zip,
-                                     unsigned repeats, size_t max_jobs = 10000);
+                                     unsigned repeats, size_t max_jobs = kMaxSweepJobs);
 
 }  // namespace snowpile::jobs

@@ -110,6 +110,8 @@ grpc::Status submit_status(Submit submit) {
   try {
     submit();
     return grpc::Status::OK;
+  } catch (const jobs::LimitError& e) {
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED, e.what()};
   } catch (const jobs::SpecError& e) {
     return {grpc::StatusCode::INVALID_ARGUMENT, e.what()};
   } catch (const store::StoreError& e) {

@@ -22,7 +22,8 @@ Database::Database(const std::string& path) {
   }
   sqlite3_busy_timeout(db_, 5000);
   exec("PRAGMA journal_mode=WAL");
-  exec("PRAGMA synchronous=NORMAL");
+  // FULL: a commit the daemon acknowledged survives a power loss, not only a crash.
+  exec("PRAGMA synchronous=FULL");
   exec("PRAGMA foreign_keys=ON");
 }
 

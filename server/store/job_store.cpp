@@ -242,6 +242,16 @@ void JobStore::save_result(int64_t id, const ResultRecord& r) {
   s.bind(6, r.wall_time_s).run();
 }
 
+void JobStore::finish(int64_t id, JobState state, const std::string& error, const std::optional<ResultRecord>& result,
+                      const std::string& log_level, const std::string& log_message) {
+  std::lock_guard lock(mutex_);
+  db_.transaction([&] {
+    if (result) save_result(id, *result);
+    set_state(id, state, error);
+    append_log(id, log_level, log_message);
+  });
+}
+
 std::optional<ResultRecord> JobStore::result(int64_t id) {
   std::lock_guard lock(mutex_);
   auto s = db_.prepare(

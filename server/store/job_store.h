@@ -68,6 +68,11 @@ class JobStore {
   /// Sets the state; stamps started_at / finished_at as the state implies.
   void set_state(int64_t id, JobState state, const std::string& error = "");
   void save_result(int64_t id, const ResultRecord& result);
+  /// The end of a run in one transaction: its result (if any), its state and its
+  /// log line. A crash leaves the job either running (and run again) or finished
+  /// with its result, never finished-looking without one or run twice.
+  void finish(int64_t id, JobState state, const std::string& error, const std::optional<ResultRecord>& result,
+              const std::string& log_level, const std::string& log_message);
   std::optional<ResultRecord> result(int64_t id);
   void save_progress(int64_t id, const ProgressRecord& progress);
   std::optional<ProgressRecord> progress(int64_t id);

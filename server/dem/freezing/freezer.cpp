@@ -33,4 +33,19 @@ size_t Freezer::update(Simulation& sim) {
   return frozen;
 }
 
+void Freezer::save_state(StateWriter& out) const {
+  out.put(next_check_s_);
+  out.put(static_cast<uint64_t>(tracks_.size()));
+  for (const auto& t : tracks_) out.put(t.id), out.put(t.pos), out.put(t.still);
+}
+
+void Freezer::load_state(StateReader& in) {
+  in.get(next_check_s_);
+  uint64_t n = 0;
+  in.get(n);
+  if (n > in.remaining()) throw CheckpointError("checkpoint is corrupt: more tracks than bytes");
+  tracks_.resize(n);
+  for (auto& t : tracks_) in.get(t.id), in.get(t.pos), in.get(t.still);
+}
+
 }  // namespace snowpile::dem

@@ -24,6 +24,9 @@ class Freezer {
   /// of bodies frozen at this call.
   size_t update(Simulation& sim);
 
+  void save_state(StateWriter& out) const;
+  void load_state(StateReader& in);
+
  private:
   FreezingConfig config_;
   double next_check_s_ = -1.0;

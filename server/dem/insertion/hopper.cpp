@@ -1,6 +1,7 @@
 #include "server/dem/insertion/hopper.h"
 
 #include <cmath>
+#include <sstream>
 
 namespace snowpile::dem {
 
@@ -56,6 +57,22 @@ size_t Hopper::fill(Simulation& sim, double time_s) {
     }
   }
   return made;
+}
+
+void Hopper::save_state(StateWriter& out) const {
+  std::ostringstream rng;
+  rng << rng_;
+  out.put(rng.str());
+  out.put(created_per_type_);
+  out.put(created_);
+}
+
+void Hopper::load_state(StateReader& in) {
+  std::string rng;
+  in.get(rng);
+  std::istringstream(rng) >> rng_;
+  in.get(created_per_type_);
+  in.get(created_);
 }
 
 }  // namespace snowpile::dem

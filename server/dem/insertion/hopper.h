@@ -36,6 +36,10 @@ class Hopper {
   uint64_t created_of_type(size_t t) const { return created_per_type_[t]; }
   const HopperConfig& config() const { return config_; }
 
+  /// Its random stream and counts, for checkpoints.
+  void save_state(StateWriter& out) const;
+  void load_state(StateReader& in);
+
  private:
   bool free_at(const Simulation& sim, const Vec3& p, double bounding_radius_m) const;
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "server/dem/contact/pair_model.h"
+#include "server/dem/io/checkpoint.h"
 #include "server/dem/particles.h"
 
 namespace snowpile::dem {
@@ -37,6 +38,9 @@ class VerletList {
   contact::ContactState& state(size_t k) { return states_[k]; }
   const contact::ContactState& state(size_t k) const { return states_[k]; }
   uint64_t builds() const { return builds_; }
+
+  void save_state(StateWriter& out) const;
+  void load_state(StateReader& in);
 
  private:
   double skin_m_;

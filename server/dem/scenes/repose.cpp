@@ -1,10 +1,12 @@
 #include "server/dem/scenes/repose.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 
+#include "server/dem/io/checkpoint.h"
 #include "server/dem/io/particles_io.h"
 #include "server/dem/scenes/step_loop.h"
 
@@ -72,7 +74,59 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   double settle_end = 1e300;
   double last_mass = 0.0, pile_mass = 0.0;
   int quiet_windows = 0;
+  double earlier_wall_time_s = 0.0;
   out.stop = ReposeStop::kMaxTime;
+
+  // Everything the pour depends on, in one order for saving and loading.
+  auto save = [&] {
+    StateWriter w;
+    sim.save_state(w);
+    hopper.save_state(w);
+    freezer.save_state(w);
+    w.put(pouring), w.put(next_insert), w.put(next_removal), w.put(next_mass_check), w.put(next_frame);
+    w.put(settle_end), w.put(last_mass), w.put(pile_mass), w.put(quiet_windows);
+    w.put(out.first_arrival_time_s), w.put(out.first_arrival_speed_m_s), w.put(out.first_arrival_radius_m);
+    w.put(out.deleted), w.put(out.pour_time_s);
+    w.put(earlier_wall_time_s + loop.wall_time_s());
+    std::vector<double> frame_times;
+    std::vector<std::string> frame_names;
+    for (const auto& [time, name] : frames) frame_times.push_back(time), frame_names.push_back(name);
+    w.put(frame_times);
+    w.put(static_cast<uint64_t>(frame_names.size()));
+    for (const auto& name : frame_names) w.put(name);
+    write_checkpoint(control.checkpoint_path, control.checkpoint_key, w.bytes());
+    ++out.checkpoints_written;
+  };
+  if (!control.checkpoint_path.empty()) {
+    std::string bytes;
+    if (read_checkpoint(control.checkpoint_path, control.checkpoint_key, bytes)) {
+      StateReader r(std::move(bytes));
+      sim.load_state(r);
+      hopper.load_state(r);
+      freezer.load_state(r);
+      r.get(pouring), r.get(next_insert), r.get(next_removal), r.get(next_mass_check), r.get(next_frame);
+      r.get(settle_end), r.get(last_mass), r.get(pile_mass), r.get(quiet_windows);
+      r.get(out.first_arrival_time_s), r.get(out.first_arrival_speed_m_s), r.get(out.first_arrival_radius_m);
+      r.get(out.deleted), r.get(out.pour_time_s);
+      r.get(earlier_wall_time_s);
+      std::vector<double> frame_times;
+      r.get(frame_times);
+      uint64_t names = 0;
+      r.get(names);
+      if (names != frame_times.size()) {
+        throw CheckpointError("checkpoint is corrupt: frame list");
+      }
+      for (double time : frame_times) {
+        std::string name;
+        r.get(name);
+        frames.emplace_back(time, name);
+      }
+      if (!r.at_end()) throw CheckpointError("checkpoint is corrupt: bytes left over");
+      out.resumed_from_s = sim.time_s();
+    }
+  }
+  auto last_checkpoint = std::chrono::steady_clock::now();
+
   while (sim.time_s() < config.max_time_s) {
     if (pouring && sim.time_s() >= next_insert) {
       hopper.fill(sim, sim.time_s());
@@ -139,6 +193,12 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     const double fraction = pouring ? 0.9 * t / config.max_time_s
                                     : 0.9 + 0.1 * std::min(1.0, (t - out.pour_time_s) / config.settle_time_s);
     loop.after_step(fraction, pile_mass);
+    if (!control.checkpoint_path.empty() && (sim.stats().steps & 255u) == 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >=
+            control.checkpoint_interval_s) {
+      save();
+      last_checkpoint = std::chrono::steady_clock::now();
+    }
   }
   if (pouring) out.pour_time_s = sim.time_s();
   sim.remove_bodies_if([&](uint32_t i) {
@@ -166,7 +226,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       write_pvd(frames, (std::filesystem::path(config.output_dir) / "frames.pvd").string());
     }
   }
-  out.wall_time_s = loop.wall_time_s();
+  out.wall_time_s = earlier_wall_time_s + loop.wall_time_s();
   loop.report(1.0, out.pile_mass_kg);
   return out;
 }

@@ -1,0 +1,125 @@
+// Speed of the DEM core (label `bench`, not in the default suite):
+//   ./build/tests/bench/dem_bench --benchmark_counters_tabular=true
+// Counters: particle_steps_per_s (what the issue compares), contacts per particle.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "server/dem/scenes/repose.h"
+#include "server/dem/simulation.h"
+#include "server/dem/timestep.h"
+#include "server/jobs/presets.h"
+#include "server/jobs/spec.h"
+
+using namespace snowpile;
+using namespace snowpile::dem;
+
+namespace {
+
+constexpr double kRadiusM = 300e-6;
+constexpr double kScale = 1e-3;  // E/1000 with eq. 3.4, as the quick preset
+
+// A settled bed: spheres on a face-centred cubic lattice, each touching its
+// twelve neighbours, in a box under gravity and JKR adhesion (which holds it).
+Simulation settled_bed(size_t count, int threads) {
+  MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
+  SimulationConfig c;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(kRadiusM, 920.0, ice.youngs_modulus_pa, 0.31);
+  c.contact.restitution = contact::RestitutionKind::kHiga;
+  c.threads = threads;
+  c.max_overlap_ratio = 0.2;
+  InteractionTable table({ice});
+  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 1.0});
+  Simulation sim(c, table);
+  // A square base about as wide as the bed is deep.
+  const double a = 2.0 * kRadiusM * std::sqrt(2.0);  // FCC cube side for touching spheres
+  const int cells = static_cast<int>(std::ceil(std::cbrt(count / 4.0)));
+  const double half = 0.5 * cells * a + kRadiusM;
+  sim.add_wall(Wall{PlaneWall{Vec3(0, 0, -kRadiusM), Vec3::UnitZ()}, 0});
+  sim.add_wall(Wall{PlaneWall{Vec3(-half, 0, 0), Vec3::UnitX()}, 0});
+  sim.add_wall(Wall{PlaneWall{Vec3(half, 0, 0), -Vec3::UnitX()}, 0});
+  sim.add_wall(Wall{PlaneWall{Vec3(0, -half, 0), Vec3::UnitY()}, 0});
+  sim.add_wall(Wall{PlaneWall{Vec3(0, half, 0), -Vec3::UnitY()}, 0});
+  const Vec3 basis[4] = {Vec3(0, 0, 0), Vec3(0.5, 0.5, 0), Vec3(0.5, 0, 0.5), Vec3(0, 0.5, 0.5)};
+  size_t added = 0;
+  for (int z = 0; added < count; ++z) {
+    for (int x = 0; x < cells && added < count; ++x) {
+      for (int y = 0; y < cells && added < count; ++y) {
+        for (const auto& b : basis) {
+          if (added == count) break;
+          const Vec3 p = (Vec3(x, y, z) + b) * a - Vec3(0.5 * cells * a - 0.25 * a, 0.5 * cells * a - 0.25 * a, 0);
+          sim.add_sphere(p, Vec3::Zero(), kRadiusM, 0);
+          ++added;
+        }
+      }
+    }
+  }
+  for (int i = 0; i < 200; ++i) sim.step();  // contacts formed, first rebuilds done
+  return sim;
+}
+
+void BM_SettledBed(benchmark::State& state) {
+  const auto count = static_cast<size_t>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  Simulation sim = settled_bed(count, threads);
+  const uint64_t steps0 = sim.stats().particle_steps;
+  for (auto _ : state) sim.step();
+  const double particle_steps = static_cast<double>(sim.stats().particle_steps - steps0);
+  state.counters["particle_steps_per_s"] = benchmark::Counter(particle_steps, benchmark::Counter::kIsRate);
+  state.counters["contacts_per_particle"] = 2.0 * sim.stats().active_contacts / static_cast<double>(count);
+}
+BENCHMARK(BM_SettledBed)
+    ->ArgNames({"particles", "threads"})
+    ->Args({1000, 1})
+    ->Args({10000, 1})
+    ->Args({100000, 1})
+    ->Args({100000, 2})
+    ->Args({10000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
+
+// The whole bed frozen (section 3.5.2): what a pile that has come to rest costs.
+void BM_FrozenBed(benchmark::State& state) {
+  const auto count = static_cast<size_t>(state.range(0));
+  Simulation sim = settled_bed(count, 1);
+  for (uint32_t b = 0; b < sim.bodies().size(); ++b) sim.freeze(b);
+  for (auto _ : state) sim.step();
+  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FrozenBed)->ArgNames({"particles"})->Arg(10000)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+// A pouring pile: the quick preset for its first `max_time` simulated seconds,
+// against fall height (mm) and platform diameter (mm).
+void BM_PouringPile(benchmark::State& state) {
+  auto spec = jobs::parse_spec_json(jobs::presets().at("quick"));
+  auto* r = spec.mutable_repose();
+  r->set_fall_height_m(state.range(0) * 1e-3);
+  r->set_platform_diameter_m(state.range(1) * 1e-3);
+  r->set_hopper_side_m(state.range(1) * 1e-3);
+  r->mutable_stop()->set_max_time_s(0.25);
+  r->mutable_numerics()->set_threads(static_cast<uint32_t>(state.range(2)));
+  const auto scene = jobs::to_repose_scene(jobs::canonicalize(spec), nullptr, "");
+  double particle_steps = 0.0, wall = 0.0, pile = 0.0;
+  for (auto _ : state) {
+    const auto out = run_repose(scene);
+    particle_steps += static_cast<double>(out.stats.particle_steps);
+    wall += out.wall_time_s;
+    pile = static_cast<double>(out.pile_particle_count);
+  }
+  state.counters["particle_steps_per_s"] = particle_steps / wall;
+  state.counters["pile_particles"] = pile;
+}
+BENCHMARK(BM_PouringPile)
+    ->ArgNames({"fall_mm", "platform_mm", "threads"})
+    ->Args({20, 10, 1})
+    ->Args({20, 10, 2})
+    ->Args({10, 10, 1})
+    ->Args({40, 10, 1})
+    ->Args({20, 6, 1})
+    ->Args({20, 15, 1})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

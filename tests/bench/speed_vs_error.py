@@ -1,0 +1,120 @@
+#!/usr/bin/env python3
+"""Speed against error: runs a scene under a reference setting (several seeds, for
+the noise) and under each shortcut, in this process's CLI (`snowpile run`), and
+writes the table of wall time, speed-up and the change of angle, pile mass and
+bulk density against the seed-to-seed spread.
+
+    tests/bench/speed_vs_error.py STUDY [--jobs 2] [--out docs/speed-vs-error-STUDY.md]
+
+Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
+without the rolling rescale) and `shortcuts` (the quick preset: freezing, drag,
+step fraction). Each run is one line of JSON in the --cache file, so a study can
+be stopped and resumed."""
+import argparse
+import concurrent.futures
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+CLI = os.path.join(os.environ.get("SNOWPILE_BUILD_DIR", os.path.join(ROOT, "build")), "client", "snowpile")
+
+SMALL = ["--spec", os.path.join(ROOT, "tests", "bench", "small_pile.json")]
+QUICK = ["--preset", "quick"]
+
+STUDIES = {
+    # name: (base args, reference (label, sets), reference seeds, [(label, sets, seeds)])
+    "stiffness": (SMALL, ("E/1000", []), [7, 8, 9], [
+        ("E/1000 + rolling rescale", ["repose.numerics.rescale_rolling_friction=true"], [7, 8]),
+        ("E/100", ["repose.numerics.youngs_modulus_scale=0.01"], [7]),
+        ("E/100 + rolling rescale", ["repose.numerics.youngs_modulus_scale=0.01",
+                                     "repose.numerics.rescale_rolling_friction=true"], [7]),
+        ("E/10 + rolling rescale", ["repose.numerics.youngs_modulus_scale=0.1",
+                                    "repose.numerics.rescale_rolling_friction=true"], [7]),
+    ]),
+    "shortcuts": (QUICK, ("quick, freezing off", ["repose.freezing.enabled=false"]), [1, 2, 3], [
+        ("quick (freezing on)", [], [1, 2]),
+        ("drag off", ["repose.freezing.enabled=false", "repose.drag=false"], [1, 2]),
+        ("step 0.3 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.3"], [1, 2]),
+        ("step 0.4 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.4"], [1, 2]),
+        ("step 0.4 + freezing + drag off", ["repose.numerics.time_step_fraction=0.4", "repose.drag=false"], [1, 2]),
+    ]),
+}
+
+
+def run(base, sets, seed, threads):
+    args = [CLI, "run", "repose", *base, "--json", "--quiet", "--set", f"seed={seed}",
+            "--set", f"repose.numerics.threads={threads}"]
+    for s in sets:
+        args += ["--set", s]
+    out = subprocess.run(args, capture_output=True, text=True)
+    if out.returncode != 0:
+        return {"error": out.stderr.strip()}
+    r = json.loads(out.stdout)
+    return {"angle": r["repose"]["angle_of_repose_deg"], "mass": r["repose"]["pile_mass_kg"],
+            "density": r["repose"]["bulk_density_kg_m3"], "wall": r["stats"]["wall_time_s"],
+            "grains": int(r["repose"]["pile_particle_count"]), "steps": int(r["stats"]["steps"])}
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("study", choices=sorted(STUDIES))
+    p.add_argument("--jobs", type=int, default=2, help="runs at once (one thread each)")
+    p.add_argument("--out", help="markdown table to write")
+    p.add_argument("--cache", help="JSON lines of finished runs (default build/speed_vs_error_STUDY.jsonl)")
+    a = p.parse_args()
+    base, (ref_label, ref_sets), ref_seeds, variants = STUDIES[a.study]
+    cache = a.cache or os.path.join(ROOT, "build", f"speed_vs_error_{a.study}.jsonl")
+    done = {}
+    if os.path.exists(cache):
+        with open(cache) as f:
+            for line in f:
+                row = json.loads(line)
+                done[(row["label"], row["seed"])] = row
+    plan = [(ref_label, ref_sets, s) for s in ref_seeds] + [(l, sets, s) for l, sets, seeds in variants for s in seeds]
+    todo = [x for x in plan if (x[0], x[2]) not in done]
+    with concurrent.futures.ThreadPoolExecutor(a.jobs) as pool:
+        futures = {pool.submit(run, base, sets, seed, 1): (label, seed) for label, sets, seed in todo}
+        for fut in concurrent.futures.as_completed(futures):
+            label, seed = futures[fut]
+            row = {"label": label, "seed": seed, **fut.result()}
+            done[(label, seed)] = row
+            with open(cache, "a") as f:
+                f.write(json.dumps(row) + "\n")
+            print(json.dumps(row), flush=True)
+
+    def rows(label):
+        return [done[(l, s)] for l, _, s in plan if l == label and "error" not in done[(l, s)]]
+
+    ref = rows(ref_label)
+    mean = lambda xs: statistics.fmean(xs)
+    sd = lambda xs: statistics.stdev(xs) if len(xs) > 1 else float("nan")
+    ref_wall, ref_angle = mean([r["wall"] for r in ref]), mean([r["angle"] for r in ref])
+    ref_mass, ref_density = mean([r["mass"] for r in ref]), mean([r["density"] for r in ref])
+    lines = [f"| configuration | seeds | wall time (s) | speed-up | angle (°) | Δ angle (°) | pile mass (mg) | Δ mass | bulk density (kg/m³) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for label in [ref_label] + [v[0] for v in variants]:
+        rs = rows(label)
+        if not rs:
+            lines.append(f"| {label} | – | failed: {done[(label, [s for l, _, s in plan if l == label][0])].get('error', '')[:120]} | | | | | | |")
+            continue
+        w, ang = mean([r["wall"] for r in rs]), [r["angle"] for r in rs]
+        m, d = mean([r["mass"] for r in rs]), mean([r["density"] for r in rs])
+        lines.append(f"| {label} | {len(rs)} | {w:.0f} | {ref_wall / w:.2f}× | {mean(ang):.1f}" +
+                     (f" ± {sd(ang):.1f}" if len(rs) > 1 else "") +
+                     f" | {mean(ang) - ref_angle:+.1f} | {m * 1e6:.1f} | {100 * (m / ref_mass - 1):+.0f}% | {d:.0f} |")
+    spread = sd([r["angle"] for r in ref])
+    summary = (f"Reference: {ref_label}, {len(ref)} seeds, angle {ref_angle:.1f}° with a seed-to-seed spread "
+               f"(standard deviation) of {spread:.1f}°, pile mass {ref_mass * 1e6:.1f} mg, bulk density {ref_density:.0f} kg/m³.")
+    text = "\n".join(lines) + "\n\n" + summary + "\n"
+    print(text)
+    if a.out:
+        with open(a.out, "w") as f:
+            f.write(f"<!-- generated by tests/bench/speed_vs_error.py {a.study} -->\n" + text)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,102 @@
+// Checkpoint and resume of a pour: a run stopped halfway and resumed from its
+// checkpoint ends exactly where the uninterrupted run ends (same seed, same
+// threads), and a checkpoint of another spec or a damaged file is not resumed.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "server/dem/io/checkpoint.h"
+#include "server/jobs/presets.h"
+#include "server/jobs/run.h"
+#include "server/jobs/spec.h"
+
+using namespace snowpile;
+
+namespace {
+
+v1::JobSpec quick_pour(double max_time_s) {
+  auto spec = jobs::parse_spec_json(jobs::presets().at("quick"));
+  spec.mutable_repose()->mutable_stop()->set_max_time_s(max_time_s);
+  spec.mutable_repose()->mutable_numerics()->set_threads(1);
+  return jobs::canonicalize(spec);
+}
+
+// Cancels the run once it has passed a simulated time.
+class StopAt : public dem::ProgressObserver {
+ public:
+  StopAt(double time_s, std::atomic<bool>& cancel) : time_s_(time_s), cancel_(cancel) {}
+  void on_progress(const dem::Progress& p) override {
+    if (p.simulated_time_s >= time_s_) cancel_ = true;
+  }
+
+ private:
+  double time_s_;
+  std::atomic<bool>& cancel_;
+};
+
+struct TempDir {
+  std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("snowpile-ckpt-" + std::to_string(::getpid()));
+  TempDir() { std::filesystem::create_directories(path); }
+  ~TempDir() { std::filesystem::remove_all(path); }
+};
+
+}  // namespace
+
+TEST(Checkpoint, APourStoppedHalfwayResumesToTheUninterruptedResult) {
+  const auto spec = quick_pour(0.2);
+  const auto reference = jobs::run_job(spec);
+  ASSERT_GT(reference.repose().pile_particle_count(), 20u) << "the test needs a pile";
+
+  TempDir dir;
+  std::atomic<bool> cancel{false};
+  StopAt stop(0.1, cancel);
+  dem::RunControl control;
+  control.cancel = &cancel;
+  control.observer = &stop;
+  control.report_interval_s = 0.0;
+  control.checkpoint_path = (dir.path / "checkpoint.bin").string();
+  control.checkpoint_key = jobs::to_json(spec);
+  control.checkpoint_interval_s = 0.0;  // every 256 steps
+  EXPECT_THROW(jobs::run_job(spec, control), dem::Cancelled);
+  ASSERT_TRUE(std::filesystem::exists(control.checkpoint_path));
+
+  dem::RunControl resume;
+  resume.checkpoint_path = control.checkpoint_path;
+  resume.checkpoint_key = control.checkpoint_key;
+  resume.checkpoint_interval_s = 1e9;
+  const auto resumed = jobs::run_job(spec, resume);
+  EXPECT_GE(resumed.stats().resumed_from_s(), 0.09);
+  EXPECT_LT(resumed.stats().resumed_from_s(), 0.2);
+  EXPECT_EQ(reference.stats().resumed_from_s(), -1.0);
+  // Bit for bit: the same steps, the same grains, the same metrics.
+  EXPECT_EQ(resumed.stats().steps(), reference.stats().steps());
+  EXPECT_EQ(resumed.stats().particles_created(), reference.stats().particles_created());
+  EXPECT_EQ(resumed.stats().particles_deleted(), reference.stats().particles_deleted());
+  EXPECT_EQ(resumed.repose().pile_particle_count(), reference.repose().pile_particle_count());
+  EXPECT_EQ(resumed.repose().pile_mass_kg(), reference.repose().pile_mass_kg());
+  EXPECT_EQ(resumed.repose().angle_of_repose_deg(), reference.repose().angle_of_repose_deg());
+  EXPECT_EQ(resumed.repose().bulk_density_kg_m3(), reference.repose().bulk_density_kg_m3());
+}
+
+TEST(Checkpoint, AnotherSpecsOrADamagedCheckpointIsNotResumed) {
+  TempDir dir;
+  const std::string path = (dir.path / "checkpoint.bin").string();
+  dem::write_checkpoint(path, "spec A", std::string(1000, 'x'));
+  std::string state;
+  EXPECT_TRUE(dem::read_checkpoint(path, "spec A", state));
+  EXPECT_EQ(state, std::string(1000, 'x'));
+  EXPECT_FALSE(dem::read_checkpoint(path, "spec B", state));
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(500);
+    f.put('y');
+  }
+  EXPECT_THROW(dem::read_checkpoint(path, "spec A", state), dem::CheckpointError);
+  std::filesystem::resize_file(path, 100);
+  EXPECT_THROW(dem::read_checkpoint(path, "spec A", state), dem::CheckpointError);
+  EXPECT_FALSE(dem::read_checkpoint((dir.path / "none.bin").string(), "spec A", state));
+}
