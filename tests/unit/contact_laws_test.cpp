@@ -67,6 +67,21 @@ TEST(Jkr, ClosedFormRadiusMatchesRootFinder) {
   EXPECT_FALSE(JkrAdhesion::contact_radius_m(p, -0.48 * unit).has_value());
 }
 
+TEST(Jkr, RadiusInvertsTheOverlapToRoundOff) {
+  // Eq. 2.16 back from the closed-form radius, from the end point to 1e5 units.
+  const JkrAdhesion::Params p{kEeffIce, 1.5e-4, 0.218};
+  const double unit = JkrAdhesion::overlap_unit_m(p);
+  for (double d = -0.4724; d < 1e5; d = d < 0.01 ? d + 0.05 : d * 1.7) {
+    const auto a = JkrAdhesion::contact_radius_m(p, d * unit);
+    ASSERT_TRUE(a.has_value()) << d;
+    EXPECT_NEAR(JkrAdhesion::overlap_m(p, *a) / unit, d, 1e-11 * std::max(1.0, std::abs(d))) << d;
+  }
+  for (double x : {1e-12, 0.001, 0.5, 1.0, 7.0, 1e6, -3.0}) {
+    EXPECT_NEAR(rough_cbrt(x), std::cbrt(x), 1e-5 * std::abs(std::cbrt(x))) << x;
+    EXPECT_NEAR(fast_cbrt(x), std::cbrt(x), 4e-16 * std::abs(std::cbrt(x))) << x;
+  }
+}
+
 TEST(Jkr, SpecialPointsOfTheForceCurve) {
   const JkrAdhesion::Params p{kEeffIce, 1.5e-4, 0.218};
   const double fc = 1.5 * kPi * 0.218 * 1.5e-4;  // eq. 2.14

@@ -7,9 +7,37 @@
 /// of a0^2/R* and force in units of pi Γ R*. Then eq. 2.16 reads
 /// Δ = A^2 - sqrt(A) and eq. 2.15 reads F = 8/3 A^3 - 4 A^(3/2).
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <optional>
 
 namespace snowpile::dem::contact {
+
+/// A cube root to about 1e-5 relative: Kahan's bit-level estimate and two Newton
+/// steps. Only to start a Newton polish: glibc's cbrt was a quarter of the
+/// instructions of a JKR bed (callgrind, docs/performance.md).
+inline double rough_cbrt(double x) {
+  const double ax = std::abs(x);
+  if (!(ax > 1e-300) || !std::isfinite(ax)) return std::cbrt(x);
+  uint64_t bits;
+  std::memcpy(&bits, &ax, sizeof bits);
+  bits = bits / 3 + 0x2A9F7893782DA1CEull;
+  double y;
+  std::memcpy(&y, &bits, sizeof y);
+  y = (2.0 * y + ax / (y * y)) * (1.0 / 3.0);
+  y = (2.0 * y + ax / (y * y)) * (1.0 / 3.0);
+  return std::copysign(y, x);
+}
+
+/// A cube root to round-off: rough_cbrt and two more Newton steps (1e-5 -> 1e-20).
+inline double fast_cbrt(double x) {
+  const double ax = std::abs(x);
+  if (!(ax > 1e-300) || !std::isfinite(ax)) return std::cbrt(x);
+  double y = std::abs(rough_cbrt(ax));
+  y = (2.0 * y + ax / (y * y)) * (1.0 / 3.0);
+  y -= (y * y * y - ax) / (3.0 * y * y);
+  return std::copysign(y, x);
+}
 
 enum class JkrDetachRule { kEndPoint, kMaxTension };
 
@@ -22,7 +50,7 @@ struct JkrAdhesion {
 
   /// a0: contact radius at zero overlap.
   static double zero_overlap_radius_m(const Params& p) {
-    return std::cbrt(2.0 * 3.14159265358979323846 * p.work_of_adhesion_j_m2 * p.r_eff_m * p.r_eff_m /
+    return fast_cbrt(2.0 * 3.14159265358979323846 * p.work_of_adhesion_j_m2 * p.r_eff_m * p.r_eff_m /
                      p.e_eff_pa);
   }
   static double overlap_unit_m(const Params& p) {
@@ -51,10 +79,10 @@ struct JkrAdhesion {
     const double disc = 1.0 / 256.0 + overlap * overlap * overlap / 27.0;
     if (disc < 0.0) return std::nullopt;
     const double root = std::sqrt(disc);
-    double y = std::cbrt(1.0 / 16.0 + root) + std::cbrt(1.0 / 16.0 - root);
-    // Cardano loses digits to cancellation at large overlaps; two Newton steps on
-    // the cubic restore them.
-    for (int i = 0; i < 2; ++i) {
+    double y = rough_cbrt(1.0 / 16.0 + root) + rough_cbrt(1.0 / 16.0 - root);
+    // Newton on the cubic makes it exact: it restores the rough roots' digits
+    // and those Cardano loses to cancellation at large overlaps.
+    for (int i = 0; i < 3; ++i) {
       const double f = y * y * y + overlap * y - 0.125;
       const double df = 3.0 * y * y + overlap;
       if (df > 0.0) y -= f / df;
@@ -67,9 +95,13 @@ struct JkrAdhesion {
 
   /// Contact radius a for overlap delta (eq. 2.16), empty past the end point.
   static std::optional<double> contact_radius_m(const Params& p, double overlap_m) {
-    const auto a = dimensionless_radius(overlap_m / overlap_unit_m(p));
+    return contact_radius_m(p, overlap_m, zero_overlap_radius_m(p));
+  }
+  /// The same with a0 = zero_overlap_radius_m(p) already known.
+  static std::optional<double> contact_radius_m(const Params& p, double overlap_m, double a0_m) {
+    const auto a = dimensionless_radius(overlap_m * p.r_eff_m / (a0_m * a0_m));
     if (!a) return std::nullopt;
-    return *a * zero_overlap_radius_m(p);
+    return *a * a0_m;
   }
 
   /// Elastic repulsion 4 E* a^3 / (3 R*): the first term of eq. 2.15.

@@ -46,8 +46,12 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
   if (options.adhesion == AdhesionKind::kJkr && pair.work_of_adhesion_j_m2 > 0.0) {
     if (!state.active && delta < 0.0) return false;  // forms on touch only (fig. 2.4, point B)
     const JkrAdhesion::Params p{pair.e_eff_pa, in.r_eff_m, pair.work_of_adhesion_j_m2};
-    if (delta < JkrAdhesion::detachment_overlap_m(p, options.jkr_detach)) return false;
-    const auto a = JkrAdhesion::contact_radius_m(p, delta);
+    const double a0 = JkrAdhesion::zero_overlap_radius_m(p);
+    const double detach = (options.jkr_detach == JkrDetachRule::kEndPoint ? JkrAdhesion::kEndPointOverlap
+                                                                          : JkrAdhesion::kMaxTensionOverlap) *
+                          a0 * a0 / in.r_eff_m;
+    if (delta < detach) return false;
+    const auto a = JkrAdhesion::contact_radius_m(p, delta, a0);
     if (!a) return false;
     out.radius_m = *a;
     out.repulsive_n = JkrAdhesion::repulsive_force_n(p, *a);
