@@ -553,6 +553,7 @@ void Simulation::save_state(StateWriter& out) const {
   out.put(stats_);
   out.put(forces_ready_), out.put(energy_reference_j_), out.put(energy_scale_j_), out.put(wake_speed_m_s_);
   out.put(next_body_id_), out.put(wake_);
+  out.put(config_.time_step_s);
 }
 
 void Simulation::load_state(StateReader& in) {
@@ -573,6 +574,7 @@ void Simulation::load_state(StateReader& in) {
   in.get(stats_);
   in.get(forces_ready_), in.get(energy_reference_j_), in.get(energy_scale_j_), in.get(wake_speed_m_s_);
   in.get(next_body_id_), in.get(wake_);
+  in.get(config_.time_step_s);
   const size_t n = b.pos.size();
   for (const auto* v : {&b.vel, &b.force, &b.torque, &b.omega, &b.ang_mom, &b.inertia}) {
     if (v->size() != n) throw CheckpointError("checkpoint is corrupt: body arrays differ in length");

@@ -135,6 +135,10 @@ class Simulation {
   void save_state(StateWriter& out) const;
   void load_state(StateReader& in);
 
+  /// Changes the step between two steps (velocity Verlet: the half kicks of the
+  /// old and the new step meet at the boundary).
+  void set_time_step(double dt_s) { config_.time_step_s = dt_s; }
+
   double kinetic_energy_j() const;
   /// Kinetic plus gravitational potential energy.
   double mechanical_energy_j() const;

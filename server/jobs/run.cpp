@@ -108,6 +108,7 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     result.mutable_stats()->set_particles_frozen(o.frozen_at_end);
     result.mutable_stats()->set_resumed_from_s(o.resumed_from_s);
     result.mutable_stats()->set_checkpoints_written(o.checkpoints_written);
+    result.mutable_stats()->set_large_steps(o.large_steps);
     double r_min = 1e300;
     for (const auto& type : scene.types) r_min = std::min(r_min, type.radius_m);
     add_report(result, t.particle_material().name(), t.particle_material().name(), scene.sim.contact, scene.particle,

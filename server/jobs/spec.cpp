@@ -119,6 +119,8 @@ void default_numerics(v1::Numerics& n) {
   if (!n.has_max_overlap_ratio()) n.set_max_overlap_ratio(0.05);
   if (!n.has_threads()) n.set_threads(1);
   if (!n.has_rescale_rolling_friction()) n.set_rescale_rolling_friction(false);
+  if (!n.has_adaptive_time_step_fraction()) n.set_adaptive_time_step_fraction(0.0);
+  if (!n.has_adaptive_coordination()) n.set_adaptive_coordination(4.0);
 }
 
 void check_material(const std::string& path, const v1::Material& m) {
@@ -138,6 +140,14 @@ void check_numerics(const std::string& path, const v1::Numerics& n) {
   check(path + ".youngs_modulus_scale", n.youngs_modulus_scale(), kModulusScale);
   check(path + ".max_overlap_ratio", n.max_overlap_ratio(), kOverlapRatio);
   check(path + ".threads", n.threads(), kThreads);
+  check(path + ".adaptive_time_step_fraction", n.adaptive_time_step_fraction(), {0.0, 1.0, false, false, "of the Rayleigh step"});
+  check(path + ".adaptive_coordination", n.adaptive_coordination(), {0.0, 12.0, true, false, "contacts per particle"});
+  if (n.adaptive_time_step_fraction() > 0.0 && n.adaptive_time_step_fraction() < n.time_step_fraction()) {
+    throw SpecError(path + ".adaptive_time_step_fraction",
+                    path + ".adaptive_time_step_fraction = " + fmt(n.adaptive_time_step_fraction()) +
+                        " is below time_step_fraction = " + fmt(n.time_step_fraction()) + ": allowed 0 (off) or [" +
+                        fmt(n.time_step_fraction()) + ", 1]");
+  }
 }
 
 dem::MaterialProps to_material(const v1::Material& m, double modulus_scale) {
@@ -196,15 +206,19 @@ TimeStepPlan plan_time_step(const std::string& numerics_path, const v1::Numerics
         plan.hertz_contact_time_s, dem::contact::HertzNormal::contact_time_s(c.m_eff_kg, c.r_eff_m, c.e_eff_pa,
                                                                              std::max(speed_m_s, 1e-6)));
   }
-  const double steps = plan.hertz_contact_time_s / plan.time_step_s;
-  if (steps < n.min_steps_per_contact()) {
+  plan.large_time_step_s = std::max(plan.time_step_s, n.adaptive_time_step_fraction() * plan.rayleigh_time_step_s);
+  const std::pair<const char*, double> used[] = {{".time_step_fraction", n.time_step_fraction()},
+                                                 {".adaptive_time_step_fraction", n.adaptive_time_step_fraction()}};
+  for (const auto& [field, fraction] : used) {
+    const double steps = plan.hertz_contact_time_s / (fraction * plan.rayleigh_time_step_s);
+    if (fraction <= 0.0 || steps >= n.min_steps_per_contact()) continue;
     const double fraction_max = plan.hertz_contact_time_s / n.min_steps_per_contact() / plan.rayleigh_time_step_s;
-    throw SpecError(numerics_path + ".time_step_fraction",
-                    numerics_path + ".time_step_fraction = " + fmt(n.time_step_fraction()) + " gives a step of " +
-                        fmt(plan.time_step_s) + " s, only " + fmt(steps) + " steps in a Hertz contact of " +
-                        fmt(plan.hertz_contact_time_s) + " s at the largest expected speed " + fmt(speed_m_s) +
-                        " m/s (at least " + fmt(n.min_steps_per_contact()) +
-                        " needed): allowed (0, " + fmt(fraction_max) + "]");
+    throw SpecError(numerics_path + field,
+                    numerics_path + field + " = " + fmt(fraction) + " gives a step of " +
+                        fmt(fraction * plan.rayleigh_time_step_s) + " s, only " + fmt(steps) +
+                        " steps in a Hertz contact of " + fmt(plan.hertz_contact_time_s) +
+                        " s at the largest expected speed " + fmt(speed_m_s) + " m/s (at least " +
+                        fmt(n.min_steps_per_contact()) + " needed): allowed (0, " + fmt(fraction_max) + "]");
   }
   return plan;
 }
@@ -677,6 +691,8 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
   if (plan_out) *plan_out = plan;
   c.sim = base_sim_config(t.contact(), t.numerics(), plan.time_step_s);
   c.sim.drag_enabled = t.drag();
+  c.large_time_step_s = plan.large_time_step_s;
+  c.adaptive_coordination = t.numerics().adaptive_coordination();
   c.freezing.enabled = t.freezing().enabled();
   c.freezing.check_interval_s = t.freezing().check_interval_s();
   c.freezing.checks = t.freezing().checks();

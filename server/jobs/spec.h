@@ -55,6 +55,7 @@ std::string to_json(const google::protobuf::Message& message, bool pretty = fals
 /// Time step chosen for the spec and the limits it was checked against.
 struct TimeStepPlan {
   double time_step_s = 0.0;
+  double large_time_step_s = 0.0;  // the adaptive step at low coordination (= time_step_s when off)
   double rayleigh_time_step_s = 0.0;
   double hertz_contact_time_s = 0.0;  // shortest, at the largest expected speed
   double largest_expected_speed_m_s = 0.0;

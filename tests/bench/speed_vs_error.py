@@ -38,9 +38,17 @@ STUDIES = {
     "shortcuts": (QUICK, ("quick, freezing off", ["repose.freezing.enabled=false"]), [1, 2, 3], [
         ("quick (freezing on)", [], [1, 2]),
         ("drag off", ["repose.freezing.enabled=false", "repose.drag=false"], [1, 2]),
-        ("step 0.3 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.3"], [1, 2]),
-        ("step 0.4 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.4"], [1, 2]),
-        ("step 0.4 + freezing + drag off", ["repose.numerics.time_step_fraction=0.4", "repose.drag=false"], [1, 2]),
+        # EDEM's 0.4 of Rayleigh leaves 7 steps in the fastest Hertz contact: our
+        # check asks for 10 unless told otherwise.
+        ("step 0.3 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.3",
+                               "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+        ("step 0.4 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.4",
+                               "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+        ("adaptive 0.4 / 0.2 Rayleigh (EDEM)", ["repose.freezing.enabled=false",
+                                                "repose.numerics.adaptive_time_step_fraction=0.4",
+                                                "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+        ("step 0.4 + freezing + drag off", ["repose.numerics.time_step_fraction=0.4", "repose.drag=false",
+                                            "repose.numerics.min_steps_per_contact=5"], [1, 2]),
     ]),
 }
 
@@ -73,7 +81,8 @@ def main():
         with open(cache) as f:
             for line in f:
                 row = json.loads(line)
-                done[(row["label"], row["seed"])] = row
+                if "error" not in row:
+                    done[(row["label"], row["seed"])] = row
     plan = [(ref_label, ref_sets, s) for s in ref_seeds] + [(l, sets, s) for l, sets, seeds in variants for s in seeds]
     todo = [x for x in plan if (x[0], x[2]) not in done]
     with concurrent.futures.ThreadPoolExecutor(a.jobs) as pool:

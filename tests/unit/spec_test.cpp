@@ -1,6 +1,8 @@
 // The spec boundary: defaults, ranges, field paths and their errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "server/jobs/field_path.h"
 #include "server/jobs/presets.h"
 #include "server/jobs/spec.h"
@@ -66,6 +68,32 @@ TEST(Spec, UnstableStepIsRefusedBeforeItRuns) {
   EXPECT_EQ(refusal_field(R"({"impact": {"radius_m": 225e-6, "target": "TARGET_SPHERE",
                                          "normal_speed_m_s": 0.767}})"),
             "");
+}
+
+TEST(Spec, AdaptiveStepIsCheckedLikeTheStepAndRescaleScalesRolling) {
+  // The larger step must leave min_steps_per_contact steps too, and not be below the base step.
+  EXPECT_EQ(refusal_field(jobs::presets().at("quick"), {{"repose.numerics.adaptive_time_step_fraction", "0.4"}})
+                .substr(0, 45),
+            "repose.numerics.adaptive_time_step_fraction |");
+  EXPECT_EQ(refusal_field(jobs::presets().at("quick"), {{"repose.numerics.adaptive_time_step_fraction", "0.1"}})
+                .substr(0, 45),
+            "repose.numerics.adaptive_time_step_fraction |");
+  EXPECT_EQ(refusal_field(jobs::presets().at("quick"), {{"repose.numerics.adaptive_time_step_fraction", "0.4"},
+                                                         {"repose.numerics.min_steps_per_contact", "5"}}),
+            "");
+  auto spec = jobs::parse_spec_json(jobs::presets().at("quick"));
+  jobs::TimeStepPlan plan;
+  ASSERT_EQ(jobs::set_field(spec, "repose.numerics.adaptive_time_step_fraction", "0.4"), "");
+  ASSERT_EQ(jobs::set_field(spec, "repose.numerics.min_steps_per_contact", "5"), "");
+  const auto plain = jobs::to_repose_scene(jobs::canonicalize(spec), &plan, "");
+  EXPECT_NEAR(plan.large_time_step_s / plan.time_step_s, 2.0, 1e-12);  // 0.4 / 0.2 of Rayleigh
+  EXPECT_DOUBLE_EQ(plain.large_time_step_s, plan.large_time_step_s);
+  // Eq. 3.4 with s = 1e-3: mu_r / s^(2/5) = 0.1 * 15.85.
+  ASSERT_EQ(jobs::set_field(spec, "repose.numerics.rescale_rolling_friction", "true"), "");
+  const auto rescaled = jobs::to_repose_scene(jobs::canonicalize(spec), nullptr, "");
+  EXPECT_NEAR(rescaled.particle_particle.rolling_friction / plain.particle_particle.rolling_friction,
+              std::pow(1e-3, -0.4), 1e-9);
+  EXPECT_DOUBLE_EQ(rescaled.particle_particle.sliding_friction, plain.particle_particle.sliding_friction);
 }
 
 TEST(FieldPath, SetsNumbersEnumsAndNestedFields) {

@@ -86,7 +86,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     w.put(pouring), w.put(next_insert), w.put(next_removal), w.put(next_mass_check), w.put(next_frame);
     w.put(settle_end), w.put(last_mass), w.put(pile_mass), w.put(quiet_windows);
     w.put(out.first_arrival_time_s), w.put(out.first_arrival_speed_m_s), w.put(out.first_arrival_radius_m);
-    w.put(out.deleted), w.put(out.pour_time_s);
+    w.put(out.deleted), w.put(out.pour_time_s), w.put(out.large_steps);
     w.put(earlier_wall_time_s + loop.wall_time_s());
     std::vector<double> frame_times;
     std::vector<std::string> frame_names;
@@ -107,7 +107,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       r.get(pouring), r.get(next_insert), r.get(next_removal), r.get(next_mass_check), r.get(next_frame);
       r.get(settle_end), r.get(last_mass), r.get(pile_mass), r.get(quiet_windows);
       r.get(out.first_arrival_time_s), r.get(out.first_arrival_speed_m_s), r.get(out.first_arrival_radius_m);
-      r.get(out.deleted), r.get(out.pour_time_s);
+      r.get(out.deleted), r.get(out.pour_time_s), r.get(out.large_steps);
       r.get(earlier_wall_time_s);
       std::vector<double> frame_times;
       r.get(frame_times);
@@ -126,6 +126,8 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     }
   }
   auto last_checkpoint = std::chrono::steady_clock::now();
+  const double small_step_s = config.sim.time_step_s;
+  const bool adaptive = config.large_time_step_s > small_step_s;
 
   while (sim.time_s() < config.max_time_s) {
     if (pouring && sim.time_s() >= next_insert) {
@@ -133,6 +135,13 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       next_insert += config.insertion_interval_s;
     }
     sim.step();
+    if (adaptive && sim.config().time_step_s > small_step_s) ++out.large_steps;
+    if (adaptive && (sim.stats().steps & 63u) == 0) {
+      // Mean contacts per moving particle: each contact counts for both sides.
+      const double moving = static_cast<double>(sim.bodies().size() - sim.frozen_count());
+      const double coordination = moving > 0.0 ? 2.0 * sim.stats().active_contacts / moving : 0.0;
+      sim.set_time_step(coordination < config.adaptive_coordination ? config.large_time_step_s : small_step_s);
+    }
     freezer.update(sim);
     const double t = sim.time_s();
     if (out.first_arrival_time_s < 0.0) {

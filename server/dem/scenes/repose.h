@@ -37,6 +37,10 @@ struct ReposeSceneConfig {
   double insertion_interval_s = 1e-4;
   double removal_interval_s = 1e-3;
   double frame_interval_s = 0.0;  // 0: no frames
+  /// Adaptive step: sim.time_step_s while the moving particles average at least
+  /// `adaptive_coordination` contacts, this larger step below (0 or equal: off).
+  double large_time_step_s = 0.0;
+  double adaptive_coordination = 4.0;
   std::string output_dir;         // frames, final .vtp and .pvd go here when set
 };
 
@@ -61,6 +65,7 @@ struct ReposeOutcome {
   std::string particles_file;      // final .vtp when output_dir was set
   double resumed_from_s = -1.0;    // simulated time of the checkpoint resumed from, -1: none
   uint32_t checkpoints_written = 0;
+  uint64_t large_steps = 0;  // steps taken at the adaptive larger step
 };
 
 /// The spheres of bodies resting on the platform: held up by it through a chain

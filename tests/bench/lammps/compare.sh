@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# Peer comparison (docs/performance.md): the small pile in snowpile and in
+# Debian's LAMMPS (deploy/setup.sh --peers), one after the other, one thread
+# each, the same particles, laws and step; both piles measured by `snowpile
+# measure`. Prints one line per run: wall time, steps, particle-steps per
+# second, angle.
+#   tests/bench/lammps/compare.sh [SEED]
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../../.." && pwd)
+cli=${SNOWPILE_BUILD_DIR:-$root/build}/client/snowpile
+seed=${1:-7}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# snowpile set to LAMMPS's laws: JKR breaking at maximum tension, the sliding
+# and rolling caps on |F_ne + 2F_c|, spring-dashpot-slider rolling (EPSD),
+# constant restitution 0.6, no drag, no adhesion to the platform (LAMMPS's
+# granular walls cannot do JKR in SI units).
+matched=(--set seed=$seed --set repose.numerics.threads=1 --set repose.drag=false
+  --set repose.contact.jkr_detachment=JKR_DETACH_MAX_TENSION
+  --set repose.contact.friction_cap=FRICTION_CAP_SHIFTED_PULLOFF
+  --set repose.contact.rolling=ROLLING_EPSD --set repose.contact.restitution=RESTITUTION_CONSTANT
+  --set 'repose.interactions[0].restitution=0.6' --set 'repose.interactions[1].restitution=0.6'
+  --set 'repose.interactions[1].work_of_adhesion_j_m2=0')
+
+run_snowpile() {  # label, extra sets...
+  local label=$1; shift
+  "$cli" run repose --spec "$root/tests/bench/small_pile.json" "${matched[@]}" "$@" --json --quiet --output "$work/$label" > "$work/$label.json"
+  python3 - "$work/$label.json" "$label" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1])); s = r["stats"]; p = r["repose"]
+print(f"snowpile {sys.argv[2]}: wall {s['wall_time_s']:.1f} s, {int(s['steps'])} steps, "
+      f"{s['particle_steps_per_s'] / 1e6:.2f}M particle-steps/s, pour {p['pour_time_s']:.3f} s, "
+      f"angle {p['angle_of_repose_deg']:.1f} +- {p['angle_of_repose_std_deg']:.1f} deg, {int(p['pile_particle_count'])} grains")
+PY
+}
+
+run_snowpile freezing-off --set repose.freezing.enabled=false
+run_snowpile freezing-on --set repose.freezing.enabled=true
+pour_s=$(python3 -c "import json; print(json.load(open('$work/freezing-off.json'))['repose']['pour_time_s'])")
+settle_s=$(python3 -c "import json; r=json.load(open('$work/freezing-off.json')); print(r['stats']['simulated_time_s'] - r['repose']['pour_time_s'])")
+
+cd "$work"
+cp "$here/grain.mol" .
+start=$(date +%s.%N)
+lmp -in "$here/small_pile.in" -var pour_s "$pour_s" -var settle_s "$settle_s" -var seed "$seed" -log lammps.log > /dev/null
+end=$(date +%s.%N)
+# LAMMPS's dump to the CSV that `snowpile measure` reads.
+awk 'BEGIN { print "x,y,z,radius" } /^ITEM: ATOMS/ { on = 1; next } on { print $1 "," $2 "," $3 "," $4 }' final.dump > lammps.csv
+python3 - "$start" "$end" lammps.log <<'PY'
+import re, sys
+t = float(sys.argv[2]) - float(sys.argv[1])
+log = open(sys.argv[3]).read()
+loops = re.findall(r"Loop time of ([0-9.e+-]+) on 1 procs for (\d+) steps with (\d+) atoms", log)
+steps = sum(int(s) for _, s, _ in loops)
+# Atom-steps from the thermo lines (atoms every 10,000 steps) integrated over the run.
+rows = [(int(a), int(b)) for a, b in re.findall(r"^\s+(\d+)\s+[0-9.e+-]+\s+(\d+)\s", log, re.M)]
+atom_steps = sum((rows[i + 1][0] - rows[i][0]) * 0.5 * (rows[i][1] + rows[i + 1][1]) for i in range(len(rows) - 1))
+loop = sum(float(x) for x, _, _ in loops)
+print(f"lammps: wall {t:.1f} s (loops {loop:.1f} s), {steps} steps, {atom_steps / loop / 1e6:.2f}M particle-steps/s")
+PY
+"$cli" measure lammps.csv --platform-diameter-m 0.006 | sed 's/^/lammps measured by snowpile: /' | head -3
+"$cli" measure "$work/freezing-off/final.vtp" --platform-diameter-m 0.006 | sed 's/^/snowpile measured again: /' | head -3
