@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Speed against error: runs a scene under a reference setting (several seeds, for
 the noise) and under each shortcut, in this process's CLI (`snowpile run`), and
-writes the table of wall time, speed-up and the change of angle, pile mass and
+writes the table of CPU time (one thread a run), speed-up and the change of angle, pile mass and
 bulk density against the seed-to-seed spread.
 
     tests/bench/speed_vs_error.py STUDY [--jobs 2] [--out docs/speed-vs-error-STUDY.md]
@@ -58,12 +58,18 @@ def run(base, sets, seed, threads):
             "--set", f"repose.numerics.threads={threads}"]
     for s in sets:
         args += ["--set", s]
-    out = subprocess.run(args, capture_output=True, text=True)
-    if out.returncode != 0:
-        return {"error": out.stderr.strip()}
+    # CPU time of the run itself (os.wait4), not wall time: other work on the
+    # machine barely changes it.
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    stdout, stderr = proc.stdout.read(), proc.stderr.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    if os.waitstatus_to_exitcode(status) != 0:
+        return {"error": stderr.strip()}
+    out = type("Out", (), {"stdout": stdout})
     r = json.loads(out.stdout)
     return {"angle": r["repose"]["angle_of_repose_deg"], "mass": r["repose"]["pile_mass_kg"],
             "density": r["repose"]["bulk_density_kg_m3"], "wall": r["stats"]["wall_time_s"],
+            "cpu": usage.ru_utime + usage.ru_stime,
             "grains": int(r["repose"]["pile_particle_count"]), "steps": int(r["stats"]["steps"])}
 
 
@@ -101,16 +107,17 @@ def main():
     ref = rows(ref_label)
     mean = lambda xs: statistics.fmean(xs)
     sd = lambda xs: statistics.stdev(xs) if len(xs) > 1 else float("nan")
-    ref_wall, ref_angle = mean([r["wall"] for r in ref]), mean([r["angle"] for r in ref])
+    cost = lambda r: r.get("cpu", r["wall"])
+    ref_wall, ref_angle = mean([cost(r) for r in ref]), mean([r["angle"] for r in ref])
     ref_mass, ref_density = mean([r["mass"] for r in ref]), mean([r["density"] for r in ref])
-    lines = [f"| configuration | seeds | wall time (s) | speed-up | angle (°) | Δ angle (°) | pile mass (mg) | Δ mass | bulk density (kg/m³) |",
+    lines = [f"| configuration | seeds | CPU time (s) | speed-up | angle (°) | Δ angle (°) | pile mass (mg) | Δ mass | bulk density (kg/m³) |",
              "|---|---|---|---|---|---|---|---|---|"]
     for label in [ref_label] + [v[0] for v in variants]:
         rs = rows(label)
         if not rs:
             lines.append(f"| {label} | – | failed: {done[(label, [s for l, _, s in plan if l == label][0])].get('error', '')[:120]} | | | | | | |")
             continue
-        w, ang = mean([r["wall"] for r in rs]), [r["angle"] for r in rs]
+        w, ang = mean([cost(r) for r in rs]), [r["angle"] for r in rs]
         m, d = mean([r["mass"] for r in rs]), mean([r["density"] for r in rs])
         lines.append(f"| {label} | {len(rs)} | {w:.0f} | {ref_wall / w:.2f}× | {mean(ang):.1f}" +
                      (f" ± {sd(ang):.1f}" if len(rs) > 1 else "") +
