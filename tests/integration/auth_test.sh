@@ -37,11 +37,14 @@ echo "s3cret-$RANDOM$RANDOM" > "$tmp/token"
 token=$(cat "$tmp/token")
 start() {
   local db=$1; shift
-  "$daemon" --listen $addr:0 --db "$tmp/$db" --token-file "$tmp/token" "$@" > "$tmp/d.out" 2> "$tmp/d.err" &
+  # One output file per daemon: polling a file the previous daemon wrote, before
+  # the new one's redirection truncates it, would read the old port.
+  out="$tmp/$db.out"
+  "$daemon" --listen $addr:0 --db "$tmp/$db" --token-file "$tmp/token" "$@" > "$out" 2> "$tmp/$db.err" &
   pid=$!
-  for _ in $(seq 600); do grep -q listening "$tmp/d.out" && break; sleep 0.05; done
-  port=$(sed -n 's/.*listening on [^ ]*:\([0-9]*\).*/\1/p' "$tmp/d.out")
-  [[ -n "$port" ]] || { echo "daemon did not start:"; cat "$tmp/d.err"; }
+  for _ in $(seq 600); do grep -q listening "$out" 2>/dev/null && break; sleep 0.05; done
+  port=$(sed -n 's/.*listening on [^ ]*:\([0-9]*\).*/\1/p' "$out")
+  [[ -n "$port" ]] || { echo "daemon did not start:"; cat "$tmp/$db.err"; }
 }
 stop() { kill "$pid"; wait "$pid" 2>/dev/null; pid=""; }
 

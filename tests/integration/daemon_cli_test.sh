@@ -16,6 +16,9 @@ check() {  # check NAME CONDITION...
 }
 
 start_daemon() {
+  # Gone first: polling the last daemon's file before the new redirection
+  # truncates it would read the old address.
+  rm -f "$tmp/daemon.out"
   "$daemon" --listen 127.0.0.1:0 --db "$tmp/jobs.db" --workers 2 --threads-per-job 1 --log-level warn \
     > "$tmp/daemon.out" 2> "$tmp/daemon.err" &
   pid=$!
