@@ -119,6 +119,7 @@ void default_numerics(v1::Numerics& n) {
   if (!n.has_max_overlap_ratio()) n.set_max_overlap_ratio(0.05);
   if (!n.has_threads()) n.set_threads(1);
   if (!n.has_rescale_rolling_friction()) n.set_rescale_rolling_friction(false);
+  if (!n.has_rescale_sliding_friction()) n.set_rescale_sliding_friction(false);
   if (!n.has_adaptive_time_step_fraction()) n.set_adaptive_time_step_fraction(0.0);
   if (!n.has_adaptive_coordination()) n.set_adaptive_coordination(4.0);
 }
@@ -673,8 +674,9 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
   c.wall = to_material(t.wall_material(), s);
   const std::string ice = t.particle_material().name(), wall = t.wall_material().name();
   const double rolling_rescale = t.numerics().rescale_rolling_friction() ? std::pow(s, -0.4) : 1.0;
+  const double sliding_rescale = t.numerics().rescale_sliding_friction() ? std::pow(s, -0.4) : 1.0;
   for (const auto& in : t.interactions()) {
-    const dem::PairInput pair{scaled_adhesion(in.work_of_adhesion_j_m2(), s), in.sliding_friction(),
+    const dem::PairInput pair{scaled_adhesion(in.work_of_adhesion_j_m2(), s), in.sliding_friction() * sliding_rescale,
                               in.rolling_friction() * rolling_rescale, in.has_restitution() ? in.restitution() : 1.0};
     const bool is_pp = in.material_a() == ice && in.material_b() == ice;
     (is_pp ? c.particle_particle : c.particle_wall) = pair;

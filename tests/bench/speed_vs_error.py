@@ -29,9 +29,14 @@ STUDIES = {
     # name: (base args, reference (label, sets), reference seeds, [(label, sets, seeds)])
     "stiffness": (SMALL, ("E/1000", []), [7, 8, 9], [
         ("E/1000 + rolling rescale", ["repose.numerics.rescale_rolling_friction=true"], [7, 8]),
+        ("E/1000 + rolling and sliding rescale", ["repose.numerics.rescale_rolling_friction=true",
+                                                  "repose.numerics.rescale_sliding_friction=true"], [7, 8]),
         ("E/100", ["repose.numerics.youngs_modulus_scale=0.01"], [7]),
         ("E/100 + rolling rescale", ["repose.numerics.youngs_modulus_scale=0.01",
                                      "repose.numerics.rescale_rolling_friction=true"], [7]),
+        ("E/100 + rolling and sliding rescale", ["repose.numerics.youngs_modulus_scale=0.01",
+                                                 "repose.numerics.rescale_rolling_friction=true",
+                                                 "repose.numerics.rescale_sliding_friction=true"], [7]),
         ("E/10 + rolling rescale", ["repose.numerics.youngs_modulus_scale=0.1",
                                     "repose.numerics.rescale_rolling_friction=true"], [7]),
     ]),

@@ -94,6 +94,9 @@ TEST(Spec, AdaptiveStepIsCheckedLikeTheStepAndRescaleScalesRolling) {
   EXPECT_NEAR(rescaled.particle_particle.rolling_friction / plain.particle_particle.rolling_friction,
               std::pow(1e-3, -0.4), 1e-9);
   EXPECT_DOUBLE_EQ(rescaled.particle_particle.sliding_friction, plain.particle_particle.sliding_friction);
+  ASSERT_EQ(jobs::set_field(spec, "repose.numerics.rescale_sliding_friction", "true"), "");
+  const auto both = jobs::to_repose_scene(jobs::canonicalize(spec), nullptr, "");
+  EXPECT_NEAR(both.particle_wall.sliding_friction / plain.particle_wall.sliding_friction, std::pow(1e-3, -0.4), 1e-9);
 }
 
 TEST(FieldPath, SetsNumbersEnumsAndNestedFields) {
