@@ -148,18 +148,14 @@ void Gateway::routes() {
     v1::ListJobsRequest request;
     if (const auto error = list_request(req, request); !error.empty()) return refuse(res, 400, error);
     v1::ListJobsResponse response;
-    grpc::ClientContext context;
-    prepare(context);
-    reply(res, stub_->ListJobs(&context, request, &response), response);
+    reply(res, call(&v1::Snowpile::Stub::ListJobs, request, &response), response);
   });
 
   http.Get(R"(/api/jobs/(\d+))", [this](const httplib::Request& req, httplib::Response& res) {
     v1::GetJobRequest request;
     request.set_job_id(id_of(req));
     v1::Job job;
-    grpc::ClientContext context;
-    prepare(context);
-    reply(res, stub_->GetJob(&context, request, &job), job);
+    reply(res, call(&v1::Snowpile::Stub::GetJob, request, &job), job);
   });
 
   http.Get(R"(/api/jobs/(\d+)/particles)", [this](const httplib::Request& req, httplib::Response& res) {
@@ -173,9 +169,7 @@ void Gateway::routes() {
       }
     }
     v1::Particles particles;
-    grpc::ClientContext context;
-    prepare(context);
-    reply(res, stub_->GetParticles(&context, request, &particles), particles);
+    reply(res, call(&v1::Snowpile::Stub::GetParticles, request, &particles), particles);
   });
 
   // A job's progress as Server-Sent Events (the JobEvent JSON), until it ends.
@@ -221,9 +215,7 @@ void Gateway::routes() {
       auto quiet_since = std::chrono::steady_clock::now();
       while (!stopping_ && sink.is_writable()) {
         v1::ListJobsResponse response;
-        grpc::ClientContext context;
-        prepare(context);
-        const auto status = stub_->ListJobs(&context, request, &response);
+        const auto status = call(&v1::Snowpile::Stub::ListJobs, request, &response);
         const std::string now = status.ok() ? to_json(response) : error_json(status.error_message());
         bool ok = true;
         if (now != last) {
@@ -246,18 +238,14 @@ void Gateway::routes() {
     v1::GetSweepRequest request;
     request.set_sweep_id(id_of(req));
     v1::Sweep sweep;
-    grpc::ClientContext context;
-    prepare(context);
-    reply(res, stub_->GetSweep(&context, request, &sweep), sweep);
+    reply(res, call(&v1::Snowpile::Stub::GetSweep, request, &sweep), sweep);
   });
 
   http.Get(R"(/api/sweeps/(\d+)\.csv)", [this](const httplib::Request& req, httplib::Response& res) {
     v1::GetSweepRequest request;
     request.set_sweep_id(id_of(req));
     v1::Sweep sweep;
-    grpc::ClientContext context;
-    prepare(context);
-    const auto status = stub_->GetSweep(&context, request, &sweep);
+    const auto status = call(&v1::Snowpile::Stub::GetSweep, request, &sweep);
     if (!status.ok()) return reply(res, status, sweep);
     res.set_header("Content-Disposition", "attachment; filename=\"sweep-" + req.matches[1].str() + ".csv\"");
     res.set_content(client::sweep_csv(sweep), "text/csv");
@@ -286,18 +274,14 @@ void Gateway::routes() {
     v1::SubmitJobRequest request;
     if (!authorized(req, res) || !parse(req, res, request)) return;
     v1::SubmitJobResponse response;
-    grpc::ClientContext context;
-    prepare(context);
-    reply(res, stub_->SubmitJob(&context, request, &response), response);
+    reply(res, call(&v1::Snowpile::Stub::SubmitJob, request, &response), response);
   });
 
   http.Post("/api/sweeps", [this, authorized, parse](const httplib::Request& req, httplib::Response& res) {
     v1::SubmitSweepRequest request;
     if (!authorized(req, res) || !parse(req, res, request)) return;
     v1::SubmitSweepResponse response;
-    grpc::ClientContext context;
-    prepare(context);
-    reply(res, stub_->SubmitSweep(&context, request, &response), response);
+    reply(res, call(&v1::Snowpile::Stub::SubmitSweep, request, &response), response);
   });
 
   http.Post(R"(/api/jobs/(\d+)/cancel)", [this, authorized](const httplib::Request& req, httplib::Response& res) {
@@ -305,9 +289,7 @@ void Gateway::routes() {
     v1::CancelJobRequest request;
     request.set_job_id(id_of(req));
     v1::CancelJobResponse response;
-    grpc::ClientContext context;
-    prepare(context);
-    reply(res, stub_->CancelJob(&context, request, &response), response);
+    reply(res, call(&v1::Snowpile::Stub::CancelJob, request, &response), response);
   });
 
   // Any other method that could change state: refused the same way.

@@ -35,6 +35,14 @@ class Gateway {
  private:
   void routes();
   void prepare(grpc::ClientContext& context) const;
+  /// One unary call to the daemon with the gateway's deadline and token.
+  template <class Request, class Response>
+  grpc::Status call(grpc::Status (v1::Snowpile::Stub::*method)(grpc::ClientContext*, const Request&, Response*),
+                    const Request& request, Response* response) const {
+    grpc::ClientContext context;
+    prepare(context);
+    return (stub_.get()->*method)(&context, request, response);
+  }
 
   GatewayOptions options_;
   std::unique_ptr<v1::Snowpile::Stub> stub_;

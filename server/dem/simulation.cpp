@@ -540,20 +540,21 @@ void Simulation::step() {
   }
 }
 
+template <class Self, class Archive>
+void Simulation::state_fields(Self& self, Archive& ar) {
+  auto& b = self.bodies_;
+  auto& s = self.spheres_;
+  ar(b.pos, b.vel, b.force, b.torque, b.omega, b.ang_mom, b.orientation, b.inertia, b.mass, b.volume_radius, b.motion,
+     b.first_sphere, b.sphere_count, b.type, b.id);
+  ar(s.pos, s.offset, s.radius, s.body, s.material);
+  ar(self.wall_states_, self.vel_est_, self.omega_est_, self.stats_, self.forces_ready_, self.energy_reference_j_,
+     self.energy_scale_j_, self.wake_speed_m_s_, self.next_body_id_, self.wake_, self.config_.time_step_s);
+}
+
 void Simulation::save_state(StateWriter& out) const {
   out.put(static_cast<uint64_t>(walls_.size()));
-  const auto& b = bodies_;
-  out.put(b.pos), out.put(b.vel), out.put(b.force), out.put(b.torque), out.put(b.omega), out.put(b.ang_mom);
-  out.put(b.orientation), out.put(b.inertia), out.put(b.mass), out.put(b.volume_radius), out.put(b.motion);
-  out.put(b.first_sphere), out.put(b.sphere_count), out.put(b.type), out.put(b.id);
-  const auto& s = spheres_;
-  out.put(s.pos), out.put(s.offset), out.put(s.radius), out.put(s.body), out.put(s.material);
+  state_fields(*this, out);
   neighbors_.save_state(out);
-  out.put(wall_states_), out.put(vel_est_), out.put(omega_est_);
-  out.put(stats_);
-  out.put(forces_ready_), out.put(energy_reference_j_), out.put(energy_scale_j_), out.put(wake_speed_m_s_);
-  out.put(next_body_id_), out.put(wake_);
-  out.put(config_.time_step_s);
 }
 
 void Simulation::load_state(StateReader& in) {
@@ -563,26 +564,14 @@ void Simulation::load_state(StateReader& in) {
     throw CheckpointError("checkpoint has " + std::to_string(walls) + " walls, the scene " +
                           std::to_string(walls_.size()));
   }
-  auto& b = bodies_;
-  in.get(b.pos), in.get(b.vel), in.get(b.force), in.get(b.torque), in.get(b.omega), in.get(b.ang_mom);
-  in.get(b.orientation), in.get(b.inertia), in.get(b.mass), in.get(b.volume_radius), in.get(b.motion);
-  in.get(b.first_sphere), in.get(b.sphere_count), in.get(b.type), in.get(b.id);
-  auto& s = spheres_;
-  in.get(s.pos), in.get(s.offset), in.get(s.radius), in.get(s.body), in.get(s.material);
+  state_fields(*this, in);
   neighbors_.load_state(in);
-  in.get(wall_states_), in.get(vel_est_), in.get(omega_est_);
-  in.get(stats_);
-  in.get(forces_ready_), in.get(energy_reference_j_), in.get(energy_scale_j_), in.get(wake_speed_m_s_);
-  in.get(next_body_id_), in.get(wake_);
-  in.get(config_.time_step_s);
-  const size_t n = b.pos.size();
-  for (const auto* v : {&b.vel, &b.force, &b.torque, &b.omega, &b.ang_mom, &b.inertia}) {
-    if (v->size() != n) throw CheckpointError("checkpoint is corrupt: body arrays differ in length");
-  }
-  if (b.orientation.size() != n || b.mass.size() != n || b.motion.size() != n || b.first_sphere.size() != n ||
-      b.sphere_count.size() != n || b.type.size() != n || b.id.size() != n || b.volume_radius.size() != n ||
-      s.offset.size() != s.pos.size() || s.radius.size() != s.pos.size() || s.body.size() != s.pos.size() ||
-      s.material.size() != s.pos.size()) {
+  const auto& b = bodies_;
+  const auto& s = spheres_;
+  auto all_of_size = [](size_t n, const auto&... arrays) { return ((arrays.size() == n) && ...); };
+  if (!all_of_size(b.pos.size(), b.vel, b.force, b.torque, b.omega, b.ang_mom, b.orientation, b.inertia, b.mass,
+                   b.volume_radius, b.motion, b.first_sphere, b.sphere_count, b.type, b.id) ||
+      !all_of_size(s.pos.size(), s.offset, s.radius, s.body, s.material)) {
     throw CheckpointError("checkpoint is corrupt: body or sphere arrays differ in length");
   }
 }

@@ -149,6 +149,10 @@ class Simulation {
   void check_energy();
   void ensure_wall_states();
   uint32_t deepest_overlap_body() const;
+  /// The checkpointed fields, in one list for saving (const Self, StateWriter)
+  /// and loading (Self, StateReader).
+  template <class Self, class Archive>
+  static void state_fields(Self& self, Archive& archive);
   void remove_flagged(const std::vector<uint8_t>& flags);
   uint32_t push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Quat& orientation, const Vec3& inertia,
                      double mass_kg, double volume_radius_m, Motion motion,

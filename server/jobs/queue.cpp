@@ -8,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "server/dem/io/checkpoint.h"
 #include "server/dem/simulation.h"
 #include "server/jobs/run.h"
 #include "server/jobs/spec.h"
@@ -16,23 +17,14 @@ namespace snowpile::jobs {
 
 std::string spec_hash(const std::string& canonical_json, const std::string& core_version) {
   // FNV-1a, 64 bit: an identity key, not a security boundary.
-  uint64_t h = 1469598103934665603ull;
-  auto mix = [&](const std::string& s) {
-    for (unsigned char c : s) {
-      h ^= c;
-      h *= 1099511628211ull;
-    }
-  };
-  mix(canonical_json);
-  mix("|");
-  mix(core_version);
+  const uint64_t h = dem::fnv1a_64(core_version, dem::fnv1a_64("|", dem::fnv1a_64(canonical_json)));
   char text[17];
   std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
   return text;
 }
 
 JobQueue::JobQueue(store::JobStore& store, QueueOptions options) : store_(store), options_(std::move(options)) {
-  for (int64_t id : store_.requeue_interrupted()) (void)id;
+  store_.requeue_interrupted();  // their logs say so; they are picked up with the queued ones below
   store::JobFilter queued;
   queued.state = store::JobState::kQueued;
   queued.limit = 1 << 30;
@@ -267,19 +259,22 @@ void JobQueue::run_one(int64_t id) {
     // Cancelled by shutdown, not by a user: it runs again after a restart.
     requeue = final_state == store::JobState::kCancelled && stopping_;
   }
-  store_.finish(id, requeue ? store::JobState::kQueued : final_state, requeue ? "" : error,
-                requeue ? std::nullopt : saved, final_state == store::JobState::kSucceeded ? "info" : "warn",
-                requeue ? "interrupted by shutdown; queued again" : (error.empty() ? "succeeded" : error));
+  const store::JobState stored_state = requeue ? store::JobState::kQueued : final_state;
+  if (requeue) {
+    store_.finish(id, stored_state, "", std::nullopt, "warn", "interrupted by shutdown; queued again");
+  } else {
+    store_.finish(id, stored_state, error, saved, final_state == store::JobState::kSucceeded ? "info" : "warn",
+                  error.empty() ? "succeeded" : error);
+  }
   // A job that ended keeps no checkpoint; one that is queued again resumes from it.
   if (!requeue && !control.checkpoint_path.empty()) {
     std::error_code ignored;
     std::filesystem::remove(control.checkpoint_path, ignored);
   }
   if (auto log = spdlog::get("jobs")) {
-    log->info("job {} {}{}{}", id, store::to_string(requeue ? store::JobState::kQueued : final_state),
-              error.empty() ? "" : ": ", error);
+    log->info("job {} {}{}{}", id, store::to_string(stored_state), error.empty() ? "" : ": ", error);
   }
-  event.state = requeue ? store::JobState::kQueued : final_state;
+  event.state = stored_state;
   event.final = true;
   publish(event);
 }

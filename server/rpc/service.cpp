@@ -29,15 +29,9 @@ v1::JobState to_proto(store::JobState s) {
   return v1::JOB_STATE_UNSPECIFIED;
 }
 
-void fill_progress(v1::JobProgress* out, const dem::Progress& p) {
-  out->set_simulated_time_s(p.simulated_time_s);
-  out->set_fraction(p.fraction);
-  out->set_particles(p.particles);
-  out->set_pile_mass_kg(p.pile_mass_kg);
-  out->set_steps_per_s(p.steps_per_s);
-}
-
-void fill_progress(v1::JobProgress* out, const store::ProgressRecord& p) {
+// A live report (dem::Progress) or a stored one (store::ProgressRecord): the same fields.
+template <class ProgressLike>
+void fill_progress(v1::JobProgress* out, const ProgressLike& p) {
   out->set_simulated_time_s(p.simulated_time_s);
   out->set_fraction(p.fraction);
   out->set_particles(static_cast<uint64_t>(p.particles));
@@ -63,15 +57,29 @@ void fill_key_parameters(v1::Job* out, const v1::JobSpec& spec, const std::vecto
   }
 }
 
-std::vector<std::string> axis_paths(store::JobStore& store, const store::JobRecord& r) {
-  std::vector<std::string> paths;
-  if (!r.sweep_id) return paths;
-  const auto axes_json = store.sweep_axes_json(*r.sweep_id);
+// A sweep's axes as stored: a JSON list of {path, values} (and one mode entry).
+std::vector<v1::SweepAxis> stored_axes(store::JobStore& store, int64_t sweep_id) {
+  std::vector<v1::SweepAxis> out;
+  const auto axes_json = store.sweep_axes_json(sweep_id);
   google::protobuf::ListValue axes;
-  if (!axes_json || !google::protobuf::util::JsonStringToMessage(*axes_json, &axes).ok()) return paths;
+  if (!axes_json || !google::protobuf::util::JsonStringToMessage(*axes_json, &axes).ok()) return out;
   for (const auto& a : axes.values()) {
     const auto& fields = a.struct_value().fields();
-    if (const auto path = fields.find("path"); path != fields.end()) paths.push_back(path->second.string_value());
+    const auto path = fields.find("path");
+    if (path == fields.end()) continue;  // the mode entry
+    auto& axis = out.emplace_back();
+    axis.set_path(path->second.string_value());
+    if (const auto v = fields.find("values"); v != fields.end()) {
+      for (const auto& value : v->second.list_value().values()) axis.add_values(value.string_value());
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> axis_paths(store::JobStore& store, const store::JobRecord& r) {
+  std::vector<std::string> paths;
+  if (r.sweep_id) {
+    for (const auto& axis : stored_axes(store, *r.sweep_id)) paths.push_back(axis.path());
   }
   return paths;
 }
@@ -284,21 +292,7 @@ grpc::Status SnowpileService::GetSweep(grpc::ServerContext* context, const v1::G
       }
     }
   }
-  if (const auto axes_json = queue_.store().sweep_axes_json(request->sweep_id())) {
-    google::protobuf::ListValue axes;
-    if (google::protobuf::util::JsonStringToMessage(*axes_json, &axes).ok()) {
-      for (const auto& a : axes.values()) {
-        const auto& fields = a.struct_value().fields();
-        const auto path = fields.find("path");
-        if (path == fields.end()) continue;  // the mode entry
-        auto* axis = response->add_axes();
-        axis->set_path(path->second.string_value());
-        if (const auto v = fields.find("values"); v != fields.end()) {
-          for (const auto& value : v->second.list_value().values()) axis->add_values(value.string_value());
-        }
-      }
-    }
-  }
+  for (auto& axis : stored_axes(queue_.store(), request->sweep_id())) *response->add_axes() = std::move(axis);
   return grpc::Status::OK;
 }
 

@@ -70,8 +70,7 @@ def run(base, sets, seed, threads):
     _, status, usage = os.wait4(proc.pid, 0)
     if os.waitstatus_to_exitcode(status) != 0:
         return {"error": stderr.strip()}
-    out = type("Out", (), {"stdout": stdout})
-    r = json.loads(out.stdout)
+    r = json.loads(stdout)
     return {"angle": r["repose"]["angle_of_repose_deg"], "mass": r["repose"]["pile_mass_kg"],
             "density": r["repose"]["bulk_density_kg_m3"], "wall": r["stats"]["wall_time_s"],
             "cpu": usage.ru_utime + usage.ru_stime,

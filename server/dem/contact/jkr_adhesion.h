@@ -53,10 +53,9 @@ struct JkrAdhesion {
     return fast_cbrt(2.0 * 3.14159265358979323846 * p.work_of_adhesion_j_m2 * p.r_eff_m * p.r_eff_m /
                      p.e_eff_pa);
   }
-  static double overlap_unit_m(const Params& p) {
-    const double a0 = zero_overlap_radius_m(p);
-    return a0 * a0 / p.r_eff_m;
-  }
+  static double overlap_unit_m(const Params& p) { return overlap_unit_m(p, zero_overlap_radius_m(p)); }
+  /// The same with a0 = zero_overlap_radius_m(p) already known (one cube root a contact).
+  static double overlap_unit_m(const Params& p, double a0_m) { return a0_m * a0_m / p.r_eff_m; }
   static double force_unit_n(const Params& p) {
     return 3.14159265358979323846 * p.work_of_adhesion_j_m2 * p.r_eff_m;
   }
@@ -68,7 +67,10 @@ struct JkrAdhesion {
   static constexpr double kEndPointOverlap = -0.4724703937105774;    // -(3/4) 2^(-2/3)
 
   static double detachment_overlap_m(const Params& p, JkrDetachRule rule) {
-    return (rule == JkrDetachRule::kEndPoint ? kEndPointOverlap : kMaxTensionOverlap) * overlap_unit_m(p);
+    return detachment_overlap_m(p, rule, zero_overlap_radius_m(p));
+  }
+  static double detachment_overlap_m(const Params& p, JkrDetachRule rule, double a0_m) {
+    return (rule == JkrDetachRule::kEndPoint ? kEndPointOverlap : kMaxTensionOverlap) * overlap_unit_m(p, a0_m);
   }
 
   /// Dimensionless contact radius A for dimensionless overlap Δ on the stable
@@ -99,7 +101,7 @@ struct JkrAdhesion {
   }
   /// The same with a0 = zero_overlap_radius_m(p) already known.
   static std::optional<double> contact_radius_m(const Params& p, double overlap_m, double a0_m) {
-    const auto a = dimensionless_radius(overlap_m * p.r_eff_m / (a0_m * a0_m));
+    const auto a = dimensionless_radius(overlap_m / overlap_unit_m(p, a0_m));
     if (!a) return std::nullopt;
     return *a * a0_m;
   }

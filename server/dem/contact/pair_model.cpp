@@ -47,10 +47,7 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
     if (!state.active && delta < 0.0) return false;  // forms on touch only (fig. 2.4, point B)
     const JkrAdhesion::Params p{pair.e_eff_pa, in.r_eff_m, pair.work_of_adhesion_j_m2};
     const double a0 = JkrAdhesion::zero_overlap_radius_m(p);
-    const double detach = (options.jkr_detach == JkrDetachRule::kEndPoint ? JkrAdhesion::kEndPointOverlap
-                                                                          : JkrAdhesion::kMaxTensionOverlap) *
-                          a0 * a0 / in.r_eff_m;
-    if (delta < detach) return false;
+    if (delta < JkrAdhesion::detachment_overlap_m(p, options.jkr_detach, a0)) return false;
     const auto a = JkrAdhesion::contact_radius_m(p, delta, a0);
     if (!a) return false;
     out.radius_m = *a;

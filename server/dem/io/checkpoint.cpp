@@ -14,16 +14,6 @@ namespace {
 
 constexpr char kMagic[8] = {'S', 'N', 'O', 'W', 'C', 'K', 'P', '1'};
 
-// FNV-1a over the payload: a torn or bit-flipped file is refused, not resumed.
-uint64_t checksum(const std::string& bytes) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
-
 void write_all(int fd, const std::string& bytes, const std::string& path) {
   size_t done = 0;
   while (done < bytes.size()) {
@@ -41,7 +31,8 @@ void write_checkpoint(const std::string& path, const std::string& key, const std
   payload.put(key);
   payload.put(state);
   std::string file(kMagic, sizeof kMagic);
-  const uint64_t sum = checksum(payload.bytes());
+  // The checksum: a torn or bit-flipped file is refused, not resumed.
+  const uint64_t sum = fnv1a_64(payload.bytes());
   file.append(reinterpret_cast<const char*>(&sum), sizeof sum);
   file += payload.bytes();
 
@@ -77,7 +68,7 @@ bool read_checkpoint(const std::string& path, const std::string& key, std::strin
   uint64_t sum = 0;
   std::memcpy(&sum, file.data() + sizeof kMagic, sizeof sum);
   std::string payload = file.substr(sizeof kMagic + sizeof sum);
-  if (checksum(payload) != sum) throw CheckpointError("checkpoint '" + path + "' fails its checksum");
+  if (fnv1a_64(payload) != sum) throw CheckpointError("checkpoint '" + path + "' fails its checksum");
   StateReader reader(std::move(payload));
   std::string stored_key;
   reader.get(stored_key);

@@ -6,7 +6,9 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "server/dem/contact/pair_model.h"
@@ -19,9 +21,15 @@ class CheckpointError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Appends plain values and arrays of them to a byte string.
+/// Appends plain values and arrays of them to a byte string. `w(a, b, c)` puts
+/// each in turn, so one field list, called with a writer or a reader, both saves
+/// and loads.
 class StateWriter {
  public:
+  template <class... T>
+  void operator()(const T&... values) {
+    (put(values), ...);
+  }
   template <class T>
   void put(const T& value) {
     static_assert(std::is_trivially_copyable_v<T>);
@@ -43,6 +51,11 @@ class StateWriter {
     put(static_cast<uint64_t>(s.size()));
     bytes_.append(s);
   }
+  template <class A, class B>
+  void put(const std::pair<A, B>& p) {
+    put(p.first);
+    put(p.second);
+  }
   template <class T>
   void put(const std::vector<T>& values) {
     put(static_cast<uint64_t>(values.size()));
@@ -60,6 +73,10 @@ class StateReader {
  public:
   explicit StateReader(std::string bytes) : bytes_(std::move(bytes)) {}
 
+  template <class... T>
+  void operator()(T&... values) {
+    (get(values), ...);
+  }
   template <class T>
   void get(T& value) {
     static_assert(std::is_trivially_copyable_v<T>);
@@ -86,6 +103,11 @@ class StateReader {
     s.assign(bytes_.data() + at_, n);
     at_ += n;
   }
+  template <class A, class B>
+  void get(std::pair<A, B>& p) {
+    get(p.first);
+    get(p.second);
+  }
   template <class T>
   void get(std::vector<T>& values) {
     uint64_t n = 0;
@@ -104,6 +126,16 @@ class StateReader {
   std::string bytes_;
   size_t at_ = 0;
 };
+
+/// FNV-1a, 64 bit, continuing from `h`: the checkpoint checksum and the job
+/// store's spec identity key (neither a security boundary).
+inline uint64_t fnv1a_64(std::string_view bytes, uint64_t h = 1469598103934665603ull) {
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
 
 /// Writes `key` (what the state belongs to: the canonical spec) and `state` to
 /// `path` atomically, with a checksum.

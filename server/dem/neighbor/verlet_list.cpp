@@ -136,21 +136,9 @@ void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count)
 }
 
 void VerletList::save_state(StateWriter& out) const {
-  out.put(skin_m_);
-  out.put(offsets_);
-  out.put(partners_);
-  out.put(states_);
-  out.put(built_pos_);
-  out.put(builds_);
+  out(skin_m_, offsets_, partners_, states_, built_pos_, builds_);
 }
 
-void VerletList::load_state(StateReader& in) {
-  in.get(skin_m_);
-  in.get(offsets_);
-  in.get(partners_);
-  in.get(states_);
-  in.get(built_pos_);
-  in.get(builds_);
-}
+void VerletList::load_state(StateReader& in) { in(skin_m_, offsets_, partners_, states_, built_pos_, builds_); }
 
 }  // namespace snowpile::dem

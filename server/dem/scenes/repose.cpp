@@ -77,23 +77,20 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   double earlier_wall_time_s = 0.0;
   out.stop = ReposeStop::kMaxTime;
 
-  // Everything the pour depends on, in one order for saving and loading.
+  // Everything the pour depends on besides the engine, hopper and freezer: one
+  // list for saving and loading.
+  auto pour_state = [&](auto& archive) {
+    archive(pouring, next_insert, next_removal, next_mass_check, next_frame, settle_end, last_mass, pile_mass,
+            quiet_windows, out.first_arrival_time_s, out.first_arrival_speed_m_s, out.first_arrival_radius_m,
+            out.deleted, out.pour_time_s, out.large_steps, frames);
+  };
   auto save = [&] {
     StateWriter w;
     sim.save_state(w);
     hopper.save_state(w);
     freezer.save_state(w);
-    w.put(pouring), w.put(next_insert), w.put(next_removal), w.put(next_mass_check), w.put(next_frame);
-    w.put(settle_end), w.put(last_mass), w.put(pile_mass), w.put(quiet_windows);
-    w.put(out.first_arrival_time_s), w.put(out.first_arrival_speed_m_s), w.put(out.first_arrival_radius_m);
-    w.put(out.deleted), w.put(out.pour_time_s), w.put(out.large_steps);
+    pour_state(w);
     w.put(earlier_wall_time_s + loop.wall_time_s());
-    std::vector<double> frame_times;
-    std::vector<std::string> frame_names;
-    for (const auto& [time, name] : frames) frame_times.push_back(time), frame_names.push_back(name);
-    w.put(frame_times);
-    w.put(static_cast<uint64_t>(frame_names.size()));
-    for (const auto& name : frame_names) w.put(name);
     write_checkpoint(control.checkpoint_path, control.checkpoint_key, w.bytes());
     ++out.checkpoints_written;
   };
@@ -104,23 +101,8 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       sim.load_state(r);
       hopper.load_state(r);
       freezer.load_state(r);
-      r.get(pouring), r.get(next_insert), r.get(next_removal), r.get(next_mass_check), r.get(next_frame);
-      r.get(settle_end), r.get(last_mass), r.get(pile_mass), r.get(quiet_windows);
-      r.get(out.first_arrival_time_s), r.get(out.first_arrival_speed_m_s), r.get(out.first_arrival_radius_m);
-      r.get(out.deleted), r.get(out.pour_time_s), r.get(out.large_steps);
+      pour_state(r);
       r.get(earlier_wall_time_s);
-      std::vector<double> frame_times;
-      r.get(frame_times);
-      uint64_t names = 0;
-      r.get(names);
-      if (names != frame_times.size()) {
-        throw CheckpointError("checkpoint is corrupt: frame list");
-      }
-      for (double time : frame_times) {
-        std::string name;
-        r.get(name);
-        frames.emplace_back(time, name);
-      }
       if (!r.at_end()) throw CheckpointError("checkpoint is corrupt: bytes left over");
       out.resumed_from_s = sim.time_s();
     }
