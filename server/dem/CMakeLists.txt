@@ -19,3 +19,6 @@ add_library(snowpile_dem STATIC
 target_include_directories(snowpile_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(snowpile_dem PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 target_compile_definitions(snowpile_dem PUBLIC SNOWPILE_CORE_VERSION="${SNOWPILE_CORE_VERSION}")
+# sqrt without the errno branch and libm call: the contact loop takes several a
+# contact and never passes a negative (docs/performance.md).
+target_compile_options(snowpile_dem PRIVATE -fno-math-errno)

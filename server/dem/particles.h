@@ -22,6 +22,8 @@ struct Bodies {
   std::vector<Quat> orientation;  // body frame -> world frame
   std::vector<Vec3> inertia;      // principal moments, body frame
   std::vector<double> mass;
+  std::vector<double> inv_mass;     // 1 / mass: the step and the contacts multiply, not divide
+  std::vector<double> inv_inertia;  // 1 / scalar moment of inertia (mean principal moment)
   std::vector<double> volume_radius;  // radius of the sphere of equal volume (drag)
   std::vector<Motion> motion;
   std::vector<uint32_t> first_sphere, sphere_count;

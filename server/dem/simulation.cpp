@@ -18,7 +18,10 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double scalar_inertia(const Vec3& principal) { return principal.mean(); }
+// A sphere's three equal moments give exactly that moment.
+double scalar_inertia(const Vec3& principal) {
+  return principal.x() == principal.y() && principal.y() == principal.z() ? principal.x() : principal.mean();
+}
 
 // Largest energy an adhesive contact can hand back to the bodies: twice the
 // pull-off force times the detachment distance bounds the JKR/DMT loop.
@@ -58,6 +61,8 @@ uint32_t Simulation::push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Qua
   bodies_.orientation.push_back(orientation);
   bodies_.inertia.push_back(inertia);
   bodies_.mass.push_back(mass_kg);
+  bodies_.inv_mass.push_back(1.0 / mass_kg);
+  bodies_.inv_inertia.push_back(1.0 / scalar_inertia(inertia));
   bodies_.volume_radius.push_back(volume_radius_m);
   bodies_.motion.push_back(motion);
   bodies_.first_sphere.push_back(static_cast<uint32_t>(spheres_.size()));
@@ -178,10 +183,10 @@ void Simulation::compute_forces() {
     vel_est_[b] = bodies_.vel[b];
     omega_est_[b] = bodies_.omega[b];
     if (config_.synchronized_verlet && forces_ready_ && bodies_.motion[b] == Motion::kDynamic) {
-      vel_est_[b] += 0.5 * dt * bodies_.force[b] / bodies_.mass[b];
+      vel_est_[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];
       const Vec3 l = bodies_.ang_mom[b] + 0.5 * dt * bodies_.torque[b];
       omega_est_[b] = bodies_.is_clump(b) ? angular_velocity(bodies_.orientation[b], l, bodies_.inertia[b])
-                                          : Vec3(l / bodies_.inertia[b].x());
+                                          : Vec3(bodies_.inv_inertia[b] * l);
     }
   }
 
@@ -200,12 +205,10 @@ void Simulation::compute_forces() {
     force.assign(nb, Vec3::Zero());
     torque.assign(nb, Vec3::Zero());
 
-    auto inv_mass = [&](uint32_t b) {
-      return bodies_.motion[b] == Motion::kDynamic ? 1.0 / bodies_.mass[b] : 0.0;
-    };
-    auto inv_inertia = [&](uint32_t b) {
-      return bodies_.motion[b] == Motion::kDynamic ? 1.0 / scalar_inertia(bodies_.inertia[b]) : 0.0;
-    };
+    const bool epsd = options.rolling == contact::RollingKind::kEpsd;
+    // A frozen or driven body has infinite mass for its contacts.
+    auto inv_mass = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0; };
+    auto turns = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic; };
 
 #pragma omp for schedule(dynamic, 64)
     for (size_t i = 0; i < ns; ++i) {
@@ -226,7 +229,7 @@ void Simulation::compute_forces() {
         if (frozen_i && frozen_j) continue;  // neither moves: nothing to compute
         const double dist = std::sqrt(dist2);
         contact::ContactInput in;
-        in.normal = d / dist;
+        in.normal = d * (1.0 / dist);
         in.overlap_m = ri + rj - dist;
         in.r_eff_m = contact::effective_radius(ri, rj);
         const double im = inv_mass(bi) + inv_mass(bj);
@@ -241,10 +244,16 @@ void Simulation::compute_forces() {
         in.slip_rel = (bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
                       (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j));
         in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
-        const double ii = inv_inertia(bi), ij = inv_inertia(bj);
-        const double ri_inv = ii > 0.0 ? 1.0 / (1.0 / ii + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m) : 0.0;
-        const double rj_inv = ij > 0.0 ? 1.0 / (1.0 / ij + bodies_.mass[bj] * in.lever_j_m * in.lever_j_m) : 0.0;
-        in.rolling_inertia_kg_m2 = (ri_inv + rj_inv) > 0.0 ? 1.0 / (ri_inv + rj_inv) : kInf;
+        // 1 / (I + m l^2) of each body about the contact point (0 when it cannot turn).
+        const double ri_inv =
+            turns(bi) ? 1.0 / (scalar_inertia(bodies_.inertia[bi]) +
+                                            bodies_.mass[bi] * in.lever_i_m * in.lever_i_m)
+                                   : 0.0;
+        const double rj_inv =
+            turns(bj) ? 1.0 / (scalar_inertia(bodies_.inertia[bj]) +
+                                            bodies_.mass[bj] * in.lever_j_m * in.lever_j_m)
+                                   : 0.0;
+        in.rolling_inertia_kg_m2 = epsd && (ri_inv + rj_inv) > 0.0 ? 1.0 / (ri_inv + rj_inv) : kInf;
         // Rolling couples spin to translation through the contact: the moment that
         // stops the relative rolling in one step acts on I + m l^2 of each body.
         in.rolling_compliance = in.lever_i_m * ri_inv + in.lever_j_m * rj_inv;
@@ -259,7 +268,9 @@ void Simulation::compute_forces() {
 #pragma omp atomic write
           wake_[frozen_i ? bi : bj] = 1;
         }
-        max_ratio = std::max(max_ratio, in.overlap_m / std::min(ri, rj));
+        // Divide only for a new largest ratio.
+        const double r_min = std::min(ri, rj);
+        if (in.overlap_m > max_ratio * r_min) max_ratio = in.overlap_m / r_min;
         max_overlap = std::max(max_overlap, in.overlap_m);
         force[bi] += out.force_on_i;
         force[bj] -= out.force_on_i;
@@ -283,16 +294,16 @@ void Simulation::compute_forces() {
         in.v_rel = vel_est_[bi] + omega_est_[bi].cross(arm_i);
         in.slip_rel = bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i);
         in.omega_rel = bodies_.omega[bi];
-        const double ii = inv_inertia(bi);
+        const bool ii = turns(bi);
         in.rolling_inertia_kg_m2 =
-            ii > 0.0 ? 1.0 / ii + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
-        in.rolling_compliance = ii > 0.0 ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
+            ii ? scalar_inertia(bodies_.inertia[bi]) + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
+        in.rolling_compliance = ii ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
         in.dt_s = dt;
         const auto& pair = interactions_.pair(spheres_.material[i], walls_[w].material);
         const auto out = contact::evaluate_contact(options, pair, in, state);
         if (!out.in_contact) continue;
         ++active;
-        max_ratio = std::max(max_ratio, in.overlap_m / ri);
+        if (in.overlap_m > max_ratio * ri) max_ratio = in.overlap_m / ri;
         max_overlap = std::max(max_overlap, in.overlap_m);
         force[bi] += out.force_on_i;
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
@@ -411,6 +422,8 @@ void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
     kept_bodies.orientation.push_back(bodies_.orientation[b]);
     kept_bodies.inertia.push_back(bodies_.inertia[b]);
     kept_bodies.mass.push_back(bodies_.mass[b]);
+    kept_bodies.inv_mass.push_back(bodies_.inv_mass[b]);
+    kept_bodies.inv_inertia.push_back(bodies_.inv_inertia[b]);
     kept_bodies.volume_radius.push_back(bodies_.volume_radius[b]);
     kept_bodies.motion.push_back(bodies_.motion[b]);
     kept_bodies.first_sphere.push_back(static_cast<uint32_t>(kept_spheres.pos.size()));
@@ -509,14 +522,14 @@ void Simulation::step() {
       case Motion::kDynamic:
         break;
     }
-    bodies_.vel[b] += 0.5 * dt * bodies_.force[b] / bodies_.mass[b];
+    bodies_.vel[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];
     bodies_.ang_mom[b] += 0.5 * dt * bodies_.torque[b];
     bodies_.pos[b] += dt * bodies_.vel[b];
     if (bodies_.is_clump(b)) {
       rotate_free_body(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b], dt);
       bodies_.omega[b] = angular_velocity(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b]);
     } else {
-      bodies_.omega[b] = bodies_.ang_mom[b] / bodies_.inertia[b].x();
+      bodies_.omega[b] = bodies_.inv_inertia[b] * bodies_.ang_mom[b];
     }
   }
   update_sphere_positions();
@@ -525,11 +538,11 @@ void Simulation::step() {
   wake_flagged();
   for (size_t b = 0; b < nb; ++b) {
     if (bodies_.motion[b] != Motion::kDynamic) continue;
-    bodies_.vel[b] += 0.5 * dt * bodies_.force[b] / bodies_.mass[b];
+    bodies_.vel[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];
     bodies_.ang_mom[b] += 0.5 * dt * bodies_.torque[b];
     bodies_.omega[b] = bodies_.is_clump(b)
                            ? angular_velocity(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b])
-                           : Vec3(bodies_.ang_mom[b] / bodies_.inertia[b].x());
+                           : Vec3(bodies_.inv_inertia[b] * bodies_.ang_mom[b]);
   }
   ++stats_.steps;
   stats_.simulated_time_s += dt;
@@ -566,6 +579,13 @@ void Simulation::load_state(StateReader& in) {
   }
   state_fields(*this, in);
   neighbors_.load_state(in);
+  // The inverses are derived, not stored: the same divisions give the same bits.
+  bodies_.inv_mass.resize(bodies_.mass.size());
+  bodies_.inv_inertia.resize(bodies_.inertia.size());
+  for (size_t k = 0; k < bodies_.mass.size(); ++k) {
+    bodies_.inv_mass[k] = 1.0 / bodies_.mass[k];
+    bodies_.inv_inertia[k] = 1.0 / scalar_inertia(bodies_.inertia[k]);
+  }
   const auto& b = bodies_;
   const auto& s = spheres_;
   auto all_of_size = [](size_t n, const auto&... arrays) { return ((arrays.size() == n) && ...); };

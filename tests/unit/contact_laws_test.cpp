@@ -82,6 +82,52 @@ TEST(Jkr, RadiusInvertsTheOverlapToRoundOff) {
   }
 }
 
+TEST(Jkr, WarmStartedRootEqualsTheClosedForm) {
+  // The contact loop starts Newton from the last step's root; from a nearby
+  // overlap (a step), a far one (an impact) or no guess it must land on the
+  // closed-form root, and below the end point it must find none.
+  for (double d = -0.47; d < 1e4; d = d < 0.01 ? d + 0.01 : d * 1.3) {
+    const double x = *JkrAdhesion::dimensionless_root(d);
+    for (double guess_overlap : {d * (1 + 1e-9), d + 1e-3, d * 1.1 + 0.05, 2.0 * d + 1.0, 0.0}) {
+      const auto guess = JkrAdhesion::dimensionless_root(guess_overlap);
+      const auto warm = JkrAdhesion::dimensionless_root(d, guess ? *guess : 0.0);
+      ASSERT_TRUE(warm.has_value()) << d;
+      EXPECT_NEAR(*warm, x, 1e-14 * x) << "overlap " << d << " guessed from " << guess_overlap;
+      EXPECT_NEAR(*warm * *warm * *warm * *warm - *warm, d, 1e-12 * std::max(1.0, std::abs(d))) << d;
+    }
+  }
+  EXPECT_FALSE(JkrAdhesion::dimensionless_root(-0.48, 0.8).has_value());
+  // Eq. 2.15 in units of pi Γ R*: zero overlap (X = 1) gives 8/3 - 4 = -4/3, i.e. -8/9 F_c.
+  EXPECT_NEAR(JkrAdhesion::dimensionless_force(1.0).net, -4.0 / 3.0, 1e-15);
+}
+
+TEST(Jkr, WarmStartedContactGivesTheColdForce) {
+  // A contact carried over many steps (warm start, cached a0) feels the force a
+  // fresh contact at the same overlap feels.
+  const PairParams pair{kEeffIce, 0.5 * kEeffIce, 0.218, 0.3, 0.1, 0.5};
+  const ContactOptions options;
+  ContactInput in{};
+  in.normal = Vec3(0, 0, 1);
+  in.r_eff_m = 1.5e-4;
+  in.m_eff_kg = 1e-8;
+  in.lever_i_m = in.lever_j_m = 3e-4;
+  in.v_rel = in.slip_rel = in.omega_rel = Vec3::Zero();
+  in.rolling_inertia_kg_m2 = 1e-15;
+  in.rolling_compliance = 1e5;
+  in.dt_s = 1e-8;
+  const double unit = JkrAdhesion::overlap_unit_m({kEeffIce, in.r_eff_m, 0.218});
+  ContactState carried;
+  for (double d = 2.0; d > -0.47; d -= 0.013) {
+    in.overlap_m = d * unit;
+    ContactState fresh;
+    fresh.active = 1;
+    const double warm_force = evaluate_contact(options, pair, in, carried).normal_force_n;
+    const double cold_force = evaluate_contact(options, pair, in, fresh).normal_force_n;
+    EXPECT_NEAR(warm_force, cold_force, 1e-12 * JkrAdhesion::pulloff_force_n({kEeffIce, in.r_eff_m, 0.218}))
+        << d;
+  }
+}
+
 TEST(Jkr, SpecialPointsOfTheForceCurve) {
   const JkrAdhesion::Params p{kEeffIce, 1.5e-4, 0.218};
   const double fc = 1.5 * kPi * 0.218 * 1.5e-4;  // eq. 2.14

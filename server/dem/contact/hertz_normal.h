@@ -16,6 +16,14 @@ struct HertzNormal {
     if (overlap_m <= 0.0) return 0.0;
     return 2.0 * e_eff_pa * std::sqrt(r_eff_m * overlap_m);
   }
+  /// The same two with the contact radius a = sqrt(R* delta) already known (one
+  /// square root a contact instead of three).
+  static double force_at_radius_n(double e_eff_pa, double contact_radius_m, double overlap_m) {
+    return 4.0 / 3.0 * e_eff_pa * contact_radius_m * overlap_m;
+  }
+  static double stiffness_at_radius_n_m(double e_eff_pa, double contact_radius_m) {
+    return 2.0 * e_eff_pa * contact_radius_m;
+  }
   /// Duration of an undamped Hertz impact at speed v: 2.87 (m*^2/(R* E*^2 v))^(1/5)
   /// (Johnson 1985, eq. 11.24).
   static double contact_time_s(double m_eff_kg, double r_eff_m, double e_eff_pa, double speed_m_s) {

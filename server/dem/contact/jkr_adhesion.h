@@ -73,11 +73,11 @@ struct JkrAdhesion {
     return (rule == JkrDetachRule::kEndPoint ? kEndPointOverlap : kMaxTensionOverlap) * overlap_unit_m(p, a0_m);
   }
 
-  /// Dimensionless contact radius A for dimensionless overlap Δ on the stable
-  /// branch of eq. 2.16, in closed form (Ferrari's quartic X^4 - X - Δ = 0 with
-  /// A = X^2, resolvent cubic y^3 + Δ y - 1/8 = 0 by Cardano). Empty below the
-  /// end point, where no stable contact exists.
-  static std::optional<double> dimensionless_radius(double overlap) {
+  /// X = sqrt(A), A the dimensionless contact radius for dimensionless overlap Δ
+  /// on the stable branch of eq. 2.16, in closed form (Ferrari's quartic
+  /// X^4 - X - Δ = 0, resolvent cubic y^3 + Δ y - 1/8 = 0 by Cardano). Empty below
+  /// the end point, where no stable contact exists.
+  static std::optional<double> dimensionless_root(double overlap) {
     const double disc = 1.0 / 256.0 + overlap * overlap * overlap / 27.0;
     if (disc < 0.0) return std::nullopt;
     const double root = std::sqrt(disc);
@@ -91,8 +91,50 @@ struct JkrAdhesion {
     }
     const double s = std::sqrt(2.0 * y);
     const double under = 2.0 / s - s * s;
-    const double x = 0.5 * (s + std::sqrt(under > 0.0 ? under : 0.0));
-    return x * x;
+    return 0.5 * (s + std::sqrt(under > 0.0 ? under : 0.0));
+  }
+
+  /// The same root by Newton on X^4 - X - Δ from `guess`, the root of the last
+  /// step: a resting or slowly moving contact settles in one or two divisions
+  /// instead of Cardano's cube and square roots (docs/performance.md). The quartic
+  /// is convex, so Newton from either side of the root converges to it; below
+  /// X = 0.75 (near the end point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes),
+  /// without a guess, or unsettled after six steps, the closed form answers.
+  static std::optional<double> dimensionless_root(double overlap, double guess) {
+    constexpr double kNewtonFloor = 0.75;
+    if (guess > kNewtonFloor && overlap > kEndPointOverlap) {
+      double x = guess;
+      for (int i = 0; i < 6; ++i) {
+        const double x2 = x * x;
+        const double dx = (x2 * x2 - x - overlap) / (4.0 * x2 * x - 1.0);
+        x -= dx;
+        // The error after a step is about 5 dx^2 here: below round-off.
+        if (std::abs(dx) <= 1e-9 * x) {
+          if (x > kNewtonFloor) return x;
+          break;
+        }
+      }
+    }
+    return dimensionless_root(overlap);
+  }
+
+  /// Dimensionless contact radius A = X^2 (see dimensionless_root).
+  static std::optional<double> dimensionless_radius(double overlap) {
+    const auto x = dimensionless_root(overlap);
+    if (!x) return std::nullopt;
+    return *x * *x;
+  }
+
+  /// Eq. 2.15 in JKR units with X = sqrt(A): F / (pi Γ R*) = 8/3 X^6 - 4 X^3, the
+  /// first term being the elastic repulsion. No square root needed.
+  struct DimensionlessForce {
+    double repulsive;
+    double net;
+  };
+  static DimensionlessForce dimensionless_force(double x) {
+    const double x3 = x * x * x;
+    const double repulsive = 8.0 / 3.0 * x3 * x3;
+    return {repulsive, repulsive - 4.0 * x3};
   }
 
   /// Contact radius a for overlap delta (eq. 2.16), empty past the end point.

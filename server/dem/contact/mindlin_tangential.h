@@ -2,6 +2,8 @@
 /// Mindlin no-slip tangential spring with Coulomb sliding, thesis eqs. 2.8-2.10,
 /// 2.18 and 2.21 (Mindlin 1949; Di Renzo and Di Maio 2004,
 /// doi:10.1016/j.ces.2003.09.037).
+#include <cmath>
+
 #include "server/dem/types.h"
 
 namespace snowpile::dem::contact {
@@ -23,21 +25,21 @@ struct MindlinTangential {
                     double stiffness_n_m, double damping_n_s_m, double cap_n) {
     // Keep the stored spring in the current tangent plane, at its old length:
     // the contact frame rotates as the bodies roll around each other.
-    const double old_len = spring_m.norm();
+    const double old_len2 = spring_m.squaredNorm();
     spring_m -= spring_m.dot(normal) * normal;
-    const double new_len = spring_m.norm();
-    if (new_len > 0.0) spring_m *= old_len / new_len;
+    const double new_len2 = spring_m.squaredNorm();
+    if (new_len2 > 0.0 && new_len2 != old_len2) spring_m *= std::sqrt(old_len2 / new_len2);
     spring_m += slip_t * dt_s;
-    const double spring_force = stiffness_n_m * spring_m.norm();
-    if (spring_force >= cap_n) {
+    const double spring_force2 = stiffness_n_m * stiffness_n_m * spring_m.squaredNorm();
+    if (spring_force2 >= cap_n * cap_n) {
       // Sliding: the spring sits on the Coulomb limit and the force is that limit;
       // the dashpot acts only while the contact sticks.
-      spring_m *= (spring_force > 0.0 ? cap_n / spring_force : 0.0);
+      spring_m *= (spring_force2 > 0.0 ? cap_n / std::sqrt(spring_force2) : 0.0);
       return -stiffness_n_m * spring_m;
     }
     Vec3 f = -stiffness_n_m * spring_m - damping_n_s_m * v_t;
-    const double f_len = f.norm();
-    if (f_len > cap_n) f *= cap_n / f_len;
+    const double f_len2 = f.squaredNorm();
+    if (f_len2 > cap_n * cap_n) f *= cap_n / std::sqrt(f_len2);
     return f;
   }
 };

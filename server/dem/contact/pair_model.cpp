@@ -46,20 +46,25 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
   if (options.adhesion == AdhesionKind::kJkr && pair.work_of_adhesion_j_m2 > 0.0) {
     if (!state.active && delta < 0.0) return false;  // forms on touch only (fig. 2.4, point B)
     const JkrAdhesion::Params p{pair.e_eff_pa, in.r_eff_m, pair.work_of_adhesion_j_m2};
-    const double a0 = JkrAdhesion::zero_overlap_radius_m(p);
+    // R* of a pair never changes, so neither does a0: one cube root a contact.
+    if (state.jkr_a0_m <= 0.0) state.jkr_a0_m = JkrAdhesion::zero_overlap_radius_m(p);
+    const double a0 = state.jkr_a0_m;
     if (delta < JkrAdhesion::detachment_overlap_m(p, options.jkr_detach, a0)) return false;
-    const auto a = JkrAdhesion::contact_radius_m(p, delta, a0);
-    if (!a) return false;
-    out.radius_m = *a;
-    out.repulsive_n = JkrAdhesion::repulsive_force_n(p, *a);
-    out.elastic_n = JkrAdhesion::force_n(p, *a);
-    out.stiffness_n_m = 2.0 * pair.e_eff_pa * *a;  // k_n = 2 E* a (DESIGN.md, physics notes)
+    const auto x = JkrAdhesion::dimensionless_root(delta / JkrAdhesion::overlap_unit_m(p, a0), state.jkr_root);
+    if (!x) return false;
+    state.jkr_root = *x;
+    const auto f = JkrAdhesion::dimensionless_force(*x);
+    const double f_unit = JkrAdhesion::force_unit_n(p);
+    out.radius_m = *x * *x * a0;
+    out.repulsive_n = f.repulsive * f_unit;
+    out.elastic_n = f.net * f_unit;
+    out.stiffness_n_m = 2.0 * pair.e_eff_pa * out.radius_m;  // k_n = 2 E* a (DESIGN.md, physics notes)
     return true;
   }
   if (delta <= 0.0) return false;
   out.radius_m = std::sqrt(in.r_eff_m * delta);
-  out.repulsive_n = HertzNormal::force_n(pair.e_eff_pa, in.r_eff_m, delta);
-  out.stiffness_n_m = HertzNormal::stiffness_n_m(pair.e_eff_pa, in.r_eff_m, delta);
+  out.repulsive_n = HertzNormal::force_at_radius_n(pair.e_eff_pa, out.radius_m, delta);
+  out.stiffness_n_m = HertzNormal::stiffness_at_radius_n_m(pair.e_eff_pa, out.radius_m);
   out.elastic_n = out.repulsive_n;
   if (options.adhesion == AdhesionKind::kDmt) {
     out.elastic_n -= DmtAdhesion::pulloff_force_n(in.r_eff_m, pair.work_of_adhesion_j_m2);

@@ -39,6 +39,8 @@ struct ContactState {
   Vec3 tangential_spring_m = Vec3::Zero();
   Vec3 rolling_moment_n_m = Vec3::Zero();
   double damping_beta = 0.0;  // fixed at first touch from the restitution law
+  double jkr_a0_m = 0.0;      // JKR zero-overlap radius of this pair, kept from first touch (0: not yet)
+  double jkr_root = 0.0;      // sqrt of the dimensionless JKR radius last step: Newton's start (0: none)
   uint8_t active = 0;         // touching, or attached (JKR) in negative overlap
 };
 
@@ -53,7 +55,7 @@ struct ContactInput {
   Vec3 v_rel;            // velocity of i's contact point minus j's: what dashpots see
   Vec3 slip_rel;         // the same over the last step, (x(n+1) - x(n))/dt: what springs integrate
   Vec3 omega_rel;        // w_i - w_j over the last step: rolling springs and directions
-  double rolling_inertia_kg_m2;     // Ai et al. I_r (EPSD)
+  double rolling_inertia_kg_m2;     // Ai et al. I_r (read by EPSD only)
   double rolling_compliance;        // l_i/(I_i + m_i l_i^2) + l_j/(I_j + m_j l_j^2), 1/(kg m) (CDT limiter)
   double dt_s;
 };

@@ -12,7 +12,9 @@ namespace snowpile::dem {
 
 namespace {
 
-constexpr char kMagic[8] = {'S', 'N', 'O', 'W', 'C', 'K', 'P', '1'};
+// The last byte is the format version: 2 added the JKR warm start to the contact
+// history. A file of another version is not an error: the run starts over.
+constexpr char kMagic[8] = {'S', 'N', 'O', 'W', 'C', 'K', 'P', '2'};
 
 void write_all(int fd, const std::string& bytes, const std::string& path) {
   size_t done = 0;
@@ -62,6 +64,10 @@ bool read_checkpoint(const std::string& path, const std::string& key, std::strin
   std::ifstream in(path, std::ios::binary);
   if (!in) return false;
   const std::string file((std::istreambuf_iterator<char>(in)), {});
+  if (file.size() >= sizeof kMagic && file.compare(0, sizeof kMagic - 1, kMagic, sizeof kMagic - 1) == 0 &&
+      file[sizeof kMagic - 1] != kMagic[sizeof kMagic - 1]) {
+    return false;
+  }
   if (file.size() < sizeof kMagic + sizeof(uint64_t) || file.compare(0, sizeof kMagic, kMagic, sizeof kMagic) != 0) {
     throw CheckpointError("'" + path + "' is not a snowpile checkpoint");
   }

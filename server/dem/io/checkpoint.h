@@ -45,6 +45,8 @@ class StateWriter {
     put(c.tangential_spring_m);
     put(c.rolling_moment_n_m);
     put(c.damping_beta);
+    put(c.jkr_a0_m);
+    put(c.jkr_root);
     put(c.active);
   }
   void put(const std::string& s) {
@@ -94,6 +96,8 @@ class StateReader {
     get(c.tangential_spring_m);
     get(c.rolling_moment_n_m);
     get(c.damping_beta);
+    get(c.jkr_a0_m);
+    get(c.jkr_root);
     get(c.active);
   }
   void get(std::string& s) {
