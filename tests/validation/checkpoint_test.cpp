@@ -99,4 +99,11 @@ TEST(Checkpoint, AnotherSpecsOrADamagedCheckpointIsNotResumed) {
   std::filesystem::resize_file(path, 100);
   EXPECT_THROW(dem::read_checkpoint(path, "spec A", state), dem::CheckpointError);
   EXPECT_FALSE(dem::read_checkpoint((dir.path / "none.bin").string(), "spec A", state));
+  {
+    // A checkpoint of the first format (its contact history lacks the JKR warm
+    // start) is not resumed and is not an error: the run starts over.
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f << "SNOWCKP1" << std::string(100, '\0');
+  }
+  EXPECT_FALSE(dem::read_checkpoint(path, "spec A", state));
 }
