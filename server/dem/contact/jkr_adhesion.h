@@ -70,7 +70,11 @@ struct JkrAdhesion {
     return detachment_overlap_m(p, rule, zero_overlap_radius_m(p));
   }
   static double detachment_overlap_m(const Params& p, JkrDetachRule rule, double a0_m) {
-    return (rule == JkrDetachRule::kEndPoint ? kEndPointOverlap : kMaxTensionOverlap) * overlap_unit_m(p, a0_m);
+    return detachment_overlap(rule) * overlap_unit_m(p, a0_m);
+  }
+  /// The same in units of a0^2/R*.
+  static constexpr double detachment_overlap(JkrDetachRule rule) {
+    return rule == JkrDetachRule::kEndPoint ? kEndPointOverlap : kMaxTensionOverlap;
   }
 
   /// X = sqrt(A), A the dimensionless contact radius for dimensionless overlap Δ

@@ -46,11 +46,16 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
   if (options.adhesion == AdhesionKind::kJkr && pair.work_of_adhesion_j_m2 > 0.0) {
     if (!state.active && delta < 0.0) return false;  // forms on touch only (fig. 2.4, point B)
     const JkrAdhesion::Params p{pair.e_eff_pa, in.r_eff_m, pair.work_of_adhesion_j_m2};
-    // R* of a pair never changes, so neither does a0: one cube root a contact.
-    if (state.jkr_a0_m <= 0.0) state.jkr_a0_m = JkrAdhesion::zero_overlap_radius_m(p);
+    // R* of a pair never changes, so neither do a0 and the overlap unit: one cube
+    // root and two divisions a contact, not a step.
+    if (state.jkr_a0_m <= 0.0) {
+      state.jkr_a0_m = JkrAdhesion::zero_overlap_radius_m(p);
+      state.jkr_overlap_per_unit = 1.0 / JkrAdhesion::overlap_unit_m(p, state.jkr_a0_m);
+    }
     const double a0 = state.jkr_a0_m;
-    if (delta < JkrAdhesion::detachment_overlap_m(p, options.jkr_detach, a0)) return false;
-    const auto x = JkrAdhesion::dimensionless_root(delta / JkrAdhesion::overlap_unit_m(p, a0), state.jkr_root);
+    const double overlap = delta * state.jkr_overlap_per_unit;
+    if (overlap < JkrAdhesion::detachment_overlap(options.jkr_detach)) return false;
+    const auto x = JkrAdhesion::dimensionless_root(overlap, state.jkr_root);
     if (!x) return false;
     state.jkr_root = *x;
     const auto f = JkrAdhesion::dimensionless_force(*x);

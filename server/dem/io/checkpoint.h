@@ -46,6 +46,7 @@ class StateWriter {
     put(c.rolling_moment_n_m);
     put(c.damping_beta);
     put(c.jkr_a0_m);
+    put(c.jkr_overlap_per_unit);
     put(c.jkr_root);
     put(c.active);
   }
@@ -97,6 +98,7 @@ class StateReader {
     get(c.rolling_moment_n_m);
     get(c.damping_beta);
     get(c.jkr_a0_m);
+    get(c.jkr_overlap_per_unit);
     get(c.jkr_root);
     get(c.active);
   }
