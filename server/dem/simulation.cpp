@@ -226,7 +226,12 @@ void Simulation::compute_forces() {
         const uint32_t bj = spheres_.body[j];
         const bool frozen_i = bodies_.motion[bi] == Motion::kFrozen;
         const bool frozen_j = bodies_.motion[bj] == Motion::kFrozen;
-        if (frozen_i && frozen_j) continue;  // neither moves: nothing to compute
+        // Neither moves (frozen, or frozen on a fixed platform grain): nothing to
+        // compute. Two driven bodies still interact (the pull-off test measures that).
+        if ((frozen_i || frozen_j) && bodies_.motion[bi] != Motion::kDynamic &&
+            bodies_.motion[bj] != Motion::kDynamic) {
+          continue;
+        }
         const double dist = std::sqrt(dist2);
         contact::ContactInput in;
         in.normal = d * (1.0 / dist);
@@ -388,6 +393,10 @@ std::vector<uint8_t> Simulation::supported_by(const std::vector<size_t>& walls) 
         unite(spheres_.body[i], static_cast<uint32_t>(nb));
       }
     }
+  }
+  // Driven bodies (a platform of fixed grains) hold up what rests on them too.
+  for (size_t b = 0; b < nb; ++b) {
+    if (bodies_.motion[b] == Motion::kKinematic) unite(static_cast<uint32_t>(b), static_cast<uint32_t>(nb));
   }
   std::vector<uint8_t> out(nb, 0);
   const uint32_t root = find(static_cast<uint32_t>(nb));

@@ -117,7 +117,7 @@ class Simulation {
   size_t frozen_count() const;
 
   /// Per body: 1 when a chain of active contacts links it to one of `walls`
-  /// (a grain resting on the platform, or on grains that do).
+  /// (a grain resting on the platform, or on grains that do), or to a kinematic body.
   std::vector<uint8_t> supported_by(const std::vector<size_t>& walls) const;
 
   const Bodies& bodies() const { return bodies_; }

@@ -81,6 +81,7 @@ const Range kBinWidth{0.0, 0.1, false, false, "m"};
 const Range kCube{0.0, 0.5, true, false, "m"};
 const Range kRestingSpeed{0.0, 100.0, true, false, "m/s"};
 const Range kFrameInterval{0.0, 100.0, false, false, "s"};
+const Range kPlatformGrainRadius{0.0, 0.05, false, false, "m"};
 const Range kReposeMaxTime{0.0, 100.0, true, false, "s"};
 
 // Thesis table 3.1 (radii) and table 3.4 (creation rates, 50,000 /s in all).
@@ -418,6 +419,7 @@ void repose_defaults(v1::ReposeScene& t) {
   if (!m.has_low_fraction()) m.set_low_fraction(0.2);
   if (!m.has_high_fraction()) m.set_high_fraction(0.8);
   if (!t.has_frame_interval_s()) t.set_frame_interval_s(0.0);
+  if (!t.has_platform_grain_radius_m()) t.set_platform_grain_radius_m(0.0);
 }
 
 void validate_repose(const v1::ReposeScene& t) {
@@ -489,6 +491,13 @@ void validate_repose(const v1::ReposeScene& t) {
   check(p + ".measurement.density_cube_m", t.measurement().density_cube_m(), kCube);
   check(p + ".measurement.resting_speed_m_s", t.measurement().resting_speed_m_s(), kRestingSpeed);
   check(p + ".frame_interval_s", t.frame_interval_s(), kFrameInterval);
+  check(p + ".platform_grain_radius_m", t.platform_grain_radius_m(), kPlatformGrainRadius);
+  if (t.platform_grain_radius_m() > 0.0 &&
+      (t.platform_grain_radius_m() < 1e-6 || 4.0 * t.platform_grain_radius_m() > t.platform_diameter_m())) {
+    throw SpecError(p + ".platform_grain_radius_m",
+                    "repose.platform_grain_radius_m = " + fmt(t.platform_grain_radius_m()) + " m: allowed 0 or [1e-06, " +
+                        fmt(0.25 * t.platform_diameter_m()) + "] m (a quarter of the platform diameter)");
+  }
 }
 
 }  // namespace
@@ -717,6 +726,7 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
   c.resting_speed_m_s = t.measurement().resting_speed_m_s();
   c.seed = spec.seed();
   c.frame_interval_s = t.frame_interval_s();
+  c.platform_grain_radius_m = t.platform_grain_radius_m();
   c.output_dir = output_dir;
   return c;
 }

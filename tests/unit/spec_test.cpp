@@ -57,6 +57,15 @@ TEST(Spec, OutOfRangeNamesFieldValueAndRange) {
   EXPECT_EQ(refusal_field(R"({"impact": {"work_of_adhesion_j_m2": "NaN"}})").substr(0, 29), "impact.work_of_adhesion_j_m2 ");
 }
 
+TEST(Spec, PlatformGrainsAreZeroOrFitThePlatform) {
+  EXPECT_EQ(refusal_field(R"({"repose": {"platform_grain_radius_m": 2e-4}})"), "");
+  EXPECT_EQ(refusal_field(R"({"repose": {"platform_grain_radius_m": 0}})"), "");
+  for (const char* bad : {"-1e-4", "1e-7", "0.007", "0.06"}) {
+    const auto r = refusal_field(std::string(R"({"repose": {"platform_grain_radius_m": )") + bad + "}}");
+    EXPECT_EQ(r.substr(0, r.find(" |")), "repose.platform_grain_radius_m") << bad << ": " << r;
+  }
+}
+
 TEST(Spec, UnstableStepIsRefusedBeforeItRuns) {
   // Issue 2: 100% of the Rayleigh step for 225 um spheres at the 30 mm fall speed
   // leaves fewer than 10 steps per Hertz contact.

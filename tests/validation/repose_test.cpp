@@ -2,6 +2,11 @@
 // calibration, on scenes small enough for CI.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "server/dem/scenes/repose.h"
+#include "server/dem/simulation.h"
+#include "server/dem/timestep.h"
 #include "server/jobs/field_path.h"
 #include "server/jobs/run.h"
 #include "server/jobs/spec.h"
@@ -31,6 +36,46 @@ v1::JobResult run_small(const std::vector<std::pair<std::string, std::string>>& 
   return jobs::run_job(jobs::canonicalize(spec));
 }
 }  // namespace
+
+TEST(Repose, GrainPlatformHoldsASphereInAHollowAtItsGeometricHeight) {
+  // The grain-covered platform (repose.platform_grain_radius_m): a hexagonal layer
+  // with tops at z = 0, pitch 2r(1 + 1e-3). A sphere of the same radius dropped over
+  // the centre of three neighbours comes to rest touching all three, its centre
+  // sqrt(4 r^2 - pitch^2 / 3) above theirs (plane geometry), less a Hertz overlap of
+  // ~1e-8 m; it is held up by fixed grains, and they do not move.
+  constexpr double r = 200e-6;
+  const auto centres = dem::platform_grain_centres(0.003, r);
+  ASSERT_GT(centres.size(), 150u);
+  const double pitch = 2.0 * r * 1.001;
+  for (const auto& c : centres) {
+    EXPECT_EQ(c.z(), -r);
+    EXPECT_LE(std::hypot(c.x(), c.y()), 0.003);
+  }
+  dem::MaterialProps ice{"ice", 9.7e6, 0.31, 920.0};
+  dem::SimulationConfig config;
+  config.time_step_s = 0.2 * dem::rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
+  config.contact.adhesion = dem::contact::AdhesionKind::kNone;
+  config.contact.rolling = dem::contact::RollingKind::kEpsd;  // the peer comparison's rolling
+  dem::InteractionTable table({ice});
+  table.set(0, 0, {0.0, 0.3, 0.1, 0.5});
+  dem::Simulation sim(config, table);
+  for (const auto& c : centres) sim.add_sphere(c, dem::Vec3::Zero(), r, 0, 1, dem::Motion::kKinematic);
+  // Over the centroid of the grains at (0, 0), (pitch, 0) and (pitch/2, row).
+  const dem::Vec3 hollow(0.5 * pitch, pitch / (2.0 * std::sqrt(3.0)), 0.0);
+  const uint32_t ball = sim.add_sphere(hollow + dem::Vec3(0, 0, 2.0 * r), dem::Vec3::Zero(), r, 0);
+  for (int i = 0; i < 40000; ++i) sim.step();
+  const double expected_z = -r + std::sqrt(4.0 * r * r - pitch * pitch / 3.0);
+  EXPECT_NEAR(sim.bodies().pos[ball].z(), expected_z, 1e-7);
+  EXPECT_NEAR(sim.bodies().pos[ball].x(), hollow.x(), 1e-7);
+  EXPECT_LT(sim.bodies().vel[ball].norm(), 1e-4);
+  EXPECT_EQ(sim.stats().active_contacts, 3u);
+  EXPECT_TRUE(sim.supported_by({})[ball]);
+  for (size_t k = 0; k < centres.size(); ++k) EXPECT_EQ(sim.bodies().pos[k], centres[k]) << k;
+  // Frozen on fixed grains: neither moves, and the run stays finite.
+  sim.freeze(ball);
+  for (int i = 0; i < 100; ++i) sim.step();
+  EXPECT_TRUE(sim.bodies().pos[ball].allFinite());
+}
 
 TEST(Repose, CohesionlessPileLandsInThePlausibleRange) {
   // No cohesion between grains (Γ = 0), mu_s = 0.5, mu_r = 0.1; the grains keep

@@ -39,6 +39,8 @@ struct RollingEpsd {
       spring_moment_n_m *= (len > 0.0 ? max_moment_n_m / len : 0.0);
       return spring_moment_n_m;
     }
+    // Two bodies that cannot turn (infinite I_r) have no relative rolling to damp.
+    if (!std::isfinite(rolling_inertia_kg_m2)) return spring_moment_n_m;
     const double critical = 2.0 * std::sqrt(rolling_inertia_kg_m2 * stiffness_n_m_rad);
     return spring_moment_n_m - damping_ratio * critical * omega_roll;
   }

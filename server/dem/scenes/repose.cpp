@@ -19,10 +19,10 @@ std::vector<PileSphere> resting_pile(const Simulation& sim, double platform_radi
   std::vector<PileSphere> pile;
   double mass = 0.0;
   size_t count = 0;
-  // The platform's walls are the first two (top disc and side).
+  // The platform's walls are the first two (top disc and side), or its grains.
   const auto supported = sim.supported_by({0, 1});
   for (size_t i = 0; i < b.size(); ++i) {
-    if (!supported[i]) continue;
+    if (!supported[i] || b.motion[i] == Motion::kKinematic) continue;
     if (b.pos[i].z() < 0.0 || std::hypot(b.pos[i].x(), b.pos[i].y()) > platform_radius_m) continue;
     if (b.vel[i].norm() > resting_speed_m_s) continue;
     mass += b.mass[i];
@@ -36,15 +36,40 @@ std::vector<PileSphere> resting_pile(const Simulation& sim, double platform_radi
   return pile;
 }
 
+std::vector<Vec3> platform_grain_centres(double platform_radius_m, double grain_radius_m) {
+  // Rows along x, spaced a diameter plus a thousandth (neighbours never touch, so
+  // the layer costs only its grains' contacts), every other row shifted by half.
+  const double pitch = 2.0 * grain_radius_m * 1.001;
+  const double row = pitch * std::sqrt(3.0) / 2.0;
+  const int rows = static_cast<int>(platform_radius_m / row) + 1;
+  const int cols = static_cast<int>(platform_radius_m / pitch) + 1;
+  std::vector<Vec3> centres;
+  for (int k = -rows; k <= rows; ++k) {
+    for (int j = -cols - 1; j <= cols; ++j) {
+      const Vec3 c((j + ((k & 1) != 0 ? 0.5 : 0.0)) * pitch, k * row, -grain_radius_m);
+      if (std::hypot(c.x(), c.y()) <= platform_radius_m) centres.push_back(c);
+    }
+  }
+  return centres;
+}
+
 ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& control) {
   InteractionTable table({config.particle, config.wall});
   table.set(0, 0, config.particle_particle);
   table.set(0, 1, config.particle_wall);
   Simulation sim(config.sim, std::move(table));
   const double r_platform = 0.5 * config.platform_diameter_m;
-  // The platform: its top face and its side (an ASA cylinder, thesis fig. 3.5).
-  sim.add_wall(Wall{DiscWall{Vec3::Zero(), Vec3::UnitZ(), r_platform}, 1});
-  sim.add_wall(Wall{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), r_platform, -config.platform_thickness_m, 0.0}, 1});
+  if (config.platform_grain_radius_m > 0.0) {
+    // A layer of fixed particle-material spheres: driven bodies that never move.
+    const auto platform_type = static_cast<uint32_t>(config.types.size());
+    for (const Vec3& c : platform_grain_centres(r_platform, config.platform_grain_radius_m)) {
+      sim.add_sphere(c, Vec3::Zero(), config.platform_grain_radius_m, 0, platform_type, Motion::kKinematic);
+    }
+  } else {
+    // The platform: its top face and its side (an ASA cylinder, thesis fig. 3.5).
+    sim.add_wall(Wall{DiscWall{Vec3::Zero(), Vec3::UnitZ(), r_platform}, 1});
+    sim.add_wall(Wall{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), r_platform, -config.platform_thickness_m, 0.0}, 1});
+  }
 
   const FreezingConfig& freezing = config.freezing;
   Freezer freezer(freezing);
@@ -129,6 +154,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     if (out.first_arrival_time_s < 0.0) {
       const auto& b = sim.bodies();
       for (size_t i = 0; i < b.size(); ++i) {
+        if (b.motion[i] == Motion::kKinematic) continue;  // the platform's own grains
         if (b.pos[i].z() - b.volume_radius[i] <= 0.0 && std::hypot(b.pos[i].x(), b.pos[i].y()) < r_platform) {
           out.first_arrival_time_s = t;
           out.first_arrival_speed_m_s = b.vel[i].norm();

@@ -18,6 +18,9 @@ struct ReposeSceneConfig {
   double fall_height_m = 0.03;
   double platform_diameter_m = 0.025;
   double platform_thickness_m = 0.005;
+  /// 0: the smooth disc and side walls. Above 0: one layer of fixed spheres of
+  /// this radius and the particle material, tops at z = 0, instead of the walls.
+  double platform_grain_radius_m = 0.0;
   double hopper_side_m = 0.025;
   std::vector<HopperType> types;
   MaterialProps particle;
@@ -72,6 +75,10 @@ struct ReposeOutcome {
 /// of contacts, slower than the resting speed, centre of mass over the platform top.
 std::vector<PileSphere> resting_pile(const Simulation& sim, double platform_radius_m, double resting_speed_m_s,
                                      double* pile_mass_kg = nullptr, size_t* bodies = nullptr);
+
+/// Centres of the fixed spheres of a grain-covered platform (platform_grain_radius_m):
+/// a hexagonal layer, tops at z = 0, centres within the platform radius.
+std::vector<Vec3> platform_grain_centres(double platform_radius_m, double grain_radius_m);
 
 ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& control = {});
 

@@ -15,14 +15,15 @@ trap 'rm -rf "$work"' EXIT
 
 # snowpile set to LAMMPS's laws: JKR breaking at maximum tension, the sliding
 # and rolling caps on |F_ne + 2F_c|, spring-dashpot-slider rolling (EPSD),
-# constant restitution 0.6, no drag, no adhesion to the platform (LAMMPS's
-# granular walls cannot do JKR in SI units).
+# constant restitution 0.6, no drag, and a platform of fixed 200 um ice grains
+# (LAMMPS's granular walls cannot do JKR in SI units), so one law, ice-ice, acts
+# everywhere in both codes.
 matched=(--set seed=$seed --set repose.numerics.threads=1 --set repose.drag=false
+  --set repose.platform_grain_radius_m=200e-6
   --set repose.contact.jkr_detachment=JKR_DETACH_MAX_TENSION
   --set repose.contact.friction_cap=FRICTION_CAP_SHIFTED_PULLOFF
   --set repose.contact.rolling=ROLLING_EPSD --set repose.contact.restitution=RESTITUTION_CONSTANT
-  --set 'repose.interactions[0].restitution=0.6' --set 'repose.interactions[1].restitution=0.6'
-  --set 'repose.interactions[1].work_of_adhesion_j_m2=0')
+  --set 'repose.interactions[0].restitution=0.6')
 
 run_snowpile() {  # label, extra sets...
   local label=$1; shift
@@ -43,6 +44,21 @@ settle_s=$(python3 -c "import json; r=json.load(open('$work/freezing-off.json'))
 
 cd "$work"
 cp "$here/grain.mol" .
+# The platform's grains as snowpile placed them (the type after the poured ones).
+python3 - "$work/freezing-off/final.vtp" > carpet.lmp <<'PY'
+import re, sys
+vtp = open(sys.argv[1]).read()
+def array(name):
+    m = re.search(r'Name="%s"[^>]*>([^<]*)<' % name, vtp)
+    return m.group(1).split()
+types = [int(t) for t in array("type")]
+xyz = [float(v) for v in array("Points")]
+platform_type = max(types)
+for i, t in enumerate(types):
+    if t == platform_type:
+        print("create_atoms 2 single %.17g %.17g %.17g units box" % tuple(xyz[3 * i:3 * i + 3]))
+PY
+echo "platform grains: $(wc -l < carpet.lmp)"
 start=$(date +%s.%N)
 lmp -in "$here/small_pile.in" -var pour_s "$pour_s" -var settle_s "$settle_s" -var seed "$seed" -log lammps.log > /dev/null
 end=$(date +%s.%N)
