@@ -43,6 +43,10 @@ double adhesion_energy_bound(const InteractionTable& table, const contact::Conta
   return bound;
 }
 
+// Below this many bodies the per-body loops stay on one thread: forking costs
+// more than they do (docs/performance.md, the pouring pile).
+constexpr size_t kParallelBodies = 4096;
+
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config, InteractionTable interactions)
@@ -131,8 +135,11 @@ void Simulation::set_angular_velocity(uint32_t b, const Vec3& omega) {
   }
 }
 
+int Simulation::thread_count() const { return config_.threads > 0 ? config_.threads : omp_get_max_threads(); }
+
 void Simulation::update_sphere_positions() {
   const size_t nb = bodies_.size();
+#pragma omp parallel for schedule(static) num_threads(thread_count()) if (nb >= kParallelBodies)
   for (size_t b = 0; b < nb; ++b) {
     const uint32_t s0 = bodies_.first_sphere[b];
     if (bodies_.sphere_count[b] == 1) {
@@ -179,6 +186,8 @@ void Simulation::compute_forces() {
   // Velocities the velocity-dependent forces see (see SimulationConfig).
   vel_est_.resize(nb);
   omega_est_.resize(nb);
+  const int threads = thread_count();
+#pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies)
   for (size_t b = 0; b < nb; ++b) {
     vel_est_[b] = bodies_.vel[b];
     omega_est_[b] = bodies_.omega[b];
@@ -191,9 +200,14 @@ void Simulation::compute_forces() {
   }
 
   wake_.assign(nb, 0);
-  const int threads = config_.threads > 0 ? config_.threads : omp_get_max_threads();
+  // Per-thread force buffers stay zero between passes: each thread adds into
+  // its own, notes the range of bodies it touched, and the reduction reads and
+  // clears only those ranges. Spheres are split into contiguous blocks, so on a
+  // large bed each thread touches about its block (memory traffic, not
+  // arithmetic, limits two threads there: docs/performance.md).
   thread_force_.resize(threads);
   thread_torque_.resize(threads);
+  thread_touched_.assign(threads, {UINT32_MAX, 0});
   double max_ratio = 0.0, max_overlap = 0.0;
   uint32_t active = 0;
 
@@ -202,15 +216,16 @@ void Simulation::compute_forces() {
     const int tid = omp_get_thread_num();
     auto& force = thread_force_[tid];
     auto& torque = thread_torque_[tid];
-    force.assign(nb, Vec3::Zero());
-    torque.assign(nb, Vec3::Zero());
+    force.resize(nb, Vec3::Zero());
+    torque.resize(nb, Vec3::Zero());
+    uint32_t touched_lo = UINT32_MAX, touched_hi = 0;
 
     const bool epsd = options.rolling == contact::RollingKind::kEpsd;
     // A frozen or driven body has infinite mass for its contacts.
     auto inv_mass = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0; };
     auto turns = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic; };
 
-#pragma omp for schedule(dynamic, 64)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < ns; ++i) {
       const uint32_t bi = spheres_.body[i];
       const Vec3& pi = spheres_.pos[i];
@@ -277,6 +292,8 @@ void Simulation::compute_forces() {
         const double r_min = std::min(ri, rj);
         if (in.overlap_m > max_ratio * r_min) max_ratio = in.overlap_m / r_min;
         max_overlap = std::max(max_overlap, in.overlap_m);
+        touched_lo = std::min(touched_lo, std::min(bi, bj));
+        touched_hi = std::max(touched_hi, std::max(bi, bj));
         force[bi] += out.force_on_i;
         force[bj] -= out.force_on_i;
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
@@ -310,18 +327,25 @@ void Simulation::compute_forces() {
         ++active;
         if (in.overlap_m > max_ratio * ri) max_ratio = in.overlap_m / ri;
         max_overlap = std::max(max_overlap, in.overlap_m);
+        touched_lo = std::min(touched_lo, bi);
+        touched_hi = std::max(touched_hi, bi);
         force[bi] += out.force_on_i;
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
       }
     }
+    thread_touched_[tid] = {touched_lo, touched_hi};
+#pragma omp barrier
 
     // Reduce the per-thread buffers, then add body forces.
 #pragma omp for schedule(static)
     for (size_t b = 0; b < nb; ++b) {
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
       for (int k = 0; k < threads; ++k) {
+        if (b < thread_touched_[k].first || b > thread_touched_[k].second) continue;
         f += thread_force_[k][b];
         t += thread_torque_[k][b];
+        thread_force_[k][b].setZero();
+        thread_torque_[k][b].setZero();
       }
       f += bodies_.mass[b] * config_.gravity_m_s2;
       if (config_.drag_enabled) f += Drag::force(config_.drag, vel_est_[b], bodies_.volume_radius[b]);
@@ -342,12 +366,18 @@ void Simulation::compute_forces() {
         << bodies_.id[body] << ") (time step too large for the impact speed, or stiffness too low)";
     throw NumericalFault(FaultKind::kExcessiveOverlap, stats_.steps, body, msg.str());
   }
+  // The first body with a non-finite force or position, if any.
+  size_t bad = nb;
+#pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies) reduction(min : bad)
   for (size_t b = 0; b < nb; ++b) {
     if (!bodies_.force[b].allFinite() || !bodies_.torque[b].allFinite() || !bodies_.pos[b].allFinite()) {
-      std::ostringstream msg;
-      msg << "non-finite force or position on particle " << b << " at step " << stats_.steps;
-      throw NumericalFault(FaultKind::kNonFinite, stats_.steps, static_cast<uint32_t>(b), msg.str());
+      bad = std::min(bad, b);
     }
+  }
+  if (bad < nb) {
+    std::ostringstream msg;
+    msg << "non-finite force or position on particle " << bad << " at step " << stats_.steps;
+    throw NumericalFault(FaultKind::kNonFinite, stats_.steps, static_cast<uint32_t>(bad), msg.str());
   }
 }
 
@@ -521,6 +551,8 @@ void Simulation::step() {
     energy_reference_j_ = mechanical_energy_j();
   }
   const size_t nb = bodies_.size();
+  const int threads = thread_count();
+#pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies)
   for (size_t b = 0; b < nb; ++b) {
     switch (bodies_.motion[b]) {
       case Motion::kFrozen:
@@ -542,9 +574,10 @@ void Simulation::step() {
     }
   }
   update_sphere_positions();
-  if (neighbors_.needs_rebuild(spheres_)) neighbors_.rebuild(spheres_);
+  if (neighbors_.needs_rebuild(spheres_, threads)) neighbors_.rebuild(spheres_);
   compute_forces();
   wake_flagged();
+#pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies)
   for (size_t b = 0; b < nb; ++b) {
     if (bodies_.motion[b] != Motion::kDynamic) continue;
     bodies_.vel[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];

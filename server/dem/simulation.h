@@ -144,6 +144,7 @@ class Simulation {
   double mechanical_energy_j() const;
 
  private:
+  int thread_count() const;
   void update_sphere_positions();
   void compute_forces();
   void check_energy();
@@ -168,7 +169,8 @@ class Simulation {
   VerletList neighbors_;
   std::vector<contact::ContactState> wall_states_;  // sphere-major, walls_.size() per sphere
   std::vector<Vec3> vel_est_, omega_est_;
-  std::vector<std::vector<Vec3>> thread_force_, thread_torque_;
+  std::vector<std::vector<Vec3>> thread_force_, thread_torque_;  // zero between force passes
+  std::vector<std::pair<uint32_t, uint32_t>> thread_touched_;      // bodies each thread wrote, [lo, hi]
   SimulationStats stats_;
   bool forces_ready_ = false;
   double energy_reference_j_ = 0.0;  // E at start plus energy put in since

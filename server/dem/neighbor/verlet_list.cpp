@@ -5,13 +5,16 @@
 
 namespace snowpile::dem {
 
-bool VerletList::needs_rebuild(const Spheres& spheres) const {
+bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
   if (built_pos_.size() != spheres.size()) return true;
   const double limit2 = 0.25 * skin_m_ * skin_m_;
-  for (size_t i = 0; i < spheres.size(); ++i) {
-    if ((spheres.pos[i] - built_pos_[i]).squaredNorm() > limit2) return true;
+  const size_t n = spheres.size();
+  bool moved = false;
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 4096) reduction(|| : moved)
+  for (size_t i = 0; i < n; ++i) {
+    moved = moved || (spheres.pos[i] - built_pos_[i]).squaredNorm() > limit2;
   }
-  return false;
+  return moved;
 }
 
 void VerletList::rebuild(const Spheres& spheres) {

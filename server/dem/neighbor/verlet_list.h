@@ -20,7 +20,7 @@ class VerletList {
 
   /// True when some sphere moved more than skin/2 since the last build (or the
   /// sphere count changed).
-  bool needs_rebuild(const Spheres& spheres) const;
+  bool needs_rebuild(const Spheres& spheres, int threads = 1) const;
 
   /// Rebuilds the pair list in O(N) with a cell grid; pairs inside one body are
   /// left out. History of pairs that stay neighbors is kept.
