@@ -47,6 +47,10 @@ double adhesion_energy_bound(const InteractionTable& table, const contact::Conta
 // more than they do (docs/performance.md, the pouring pile).
 constexpr size_t kParallelBodies = 4096;
 
+// Rebuild intervals (steps) that widen or narrow the adaptive Verlet skin.
+constexpr uint64_t kFrequentRebuildSteps = 40;
+constexpr uint64_t kRareRebuildSteps = 400;
+
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config, InteractionTable interactions)
@@ -535,6 +539,22 @@ void Simulation::check_energy() {
   }
 }
 
+void Simulation::adapt_skin() {
+  // The skin trades rebuilds against pairs checked every step: a pour (most
+  // grains falling, a rebuild every few dozen steps) runs 13% faster with twice
+  // the default skin, a resting bed 15% slower (docs/performance.md). So the skin
+  // follows the measured displacement: wider while rebuilds come often, narrower
+  // while they are rare, within [0.2, 1.2] of the smallest radius. It changes only
+  // here, right before a build, so the half-skin test always matches the list.
+  if (config_.neighbor_skin_m > 0.0 || spheres_.size() == 0) return;
+  double r_min = kInf;
+  for (double r : spheres_.radius) r_min = std::min(r_min, r);
+  double skin = neighbors_.skin_m();
+  if (steps_since_rebuild_ < kFrequentRebuildSteps) skin *= 1.25;
+  if (steps_since_rebuild_ > kRareRebuildSteps) skin *= 0.8;
+  neighbors_.set_skin(std::clamp(skin, 0.2 * r_min, 1.2 * r_min));
+}
+
 void Simulation::step() {
   const double dt = config_.time_step_s;
   if (neighbors_.skin_m() <= 0.0) {
@@ -574,7 +594,12 @@ void Simulation::step() {
     }
   }
   update_sphere_positions();
-  if (neighbors_.needs_rebuild(spheres_, threads)) neighbors_.rebuild(spheres_);
+  ++steps_since_rebuild_;
+  if (neighbors_.needs_rebuild(spheres_, threads)) {
+    adapt_skin();
+    neighbors_.rebuild(spheres_);
+    steps_since_rebuild_ = 0;
+  }
   compute_forces();
   wake_flagged();
 #pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies)
@@ -603,7 +628,8 @@ void Simulation::state_fields(Self& self, Archive& ar) {
      b.first_sphere, b.sphere_count, b.type, b.id);
   ar(s.pos, s.offset, s.radius, s.body, s.material);
   ar(self.wall_states_, self.vel_est_, self.omega_est_, self.stats_, self.forces_ready_, self.energy_reference_j_,
-     self.energy_scale_j_, self.wake_speed_m_s_, self.next_body_id_, self.wake_, self.config_.time_step_s);
+     self.energy_scale_j_, self.wake_speed_m_s_, self.next_body_id_, self.wake_, self.config_.time_step_s,
+     self.steps_since_rebuild_);
 }
 
 void Simulation::save_state(StateWriter& out) const {

@@ -35,7 +35,8 @@ struct SimulationConfig {
   /// fraction of the energy scale of the run.
   double energy_growth_tolerance = 0.1;
   uint32_t energy_check_interval_steps = 1000;
-  /// Verlet skin; 0 picks 0.4 of the smallest radius.
+  /// Verlet skin; 0 starts at 0.4 of the smallest radius and adapts it to how
+  /// often the list is rebuilt (Simulation::adapt_skin).
   double neighbor_skin_m = 0.0;
   /// Threads of the force loop; 0 leaves OpenMP's default.
   int threads = 0;
@@ -145,6 +146,7 @@ class Simulation {
 
  private:
   int thread_count() const;
+  void adapt_skin();
   void update_sphere_positions();
   void compute_forces();
   void check_energy();
@@ -177,6 +179,7 @@ class Simulation {
   double energy_scale_j_ = 0.0;
   double wake_speed_m_s_ = 0.0;
   uint64_t next_body_id_ = 0;
+  uint64_t steps_since_rebuild_ = 0;
   std::vector<uint8_t> wake_;  // frozen bodies touched by a moving one this step
 };
 
