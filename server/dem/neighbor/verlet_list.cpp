@@ -66,40 +66,57 @@ void VerletList::rebuild(const Spheres& spheres) {
     std::vector<uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
     for (size_t i = 0; i < n; ++i) sorted_[fill[cell_of_[i]]++] = static_cast<uint32_t>(i);
   }
-  std::vector<uint32_t> found;
-  for (size_t i = 0; i < n; ++i) {
-    found.clear();
-    int cx, cy, cz;
-    cell_coord(spheres.pos[i], cx, cy, cz);
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z < 0 || z >= nz) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= ny) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = cx + dx;
-          if (x < 0 || x >= nx) continue;
-          const size_t c = (static_cast<size_t>(z) * ny + y) * nx + x;
-          for (uint32_t s = cell_start_[c]; s < cell_start_[c + 1]; ++s) {
-            const uint32_t j = sorted_[s];
-            if (j <= i || spheres.body[j] == spheres.body[i]) continue;
-            const double cut = spheres.radius[i] + spheres.radius[j] + skin_m_;
-            if ((spheres.pos[j] - spheres.pos[i]).squaredNorm() < cut * cut) found.push_back(j);
+  // Each unordered pair once: a sphere's later neighbours in its own cell and all
+  // spheres of the 13 cells ahead of it (half of the 26 around); the full scan
+  // looked at every pair twice and dropped one (docs/performance.md).
+  static constexpr int kAhead[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
+                                        {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
+                                        {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+  found_pairs_.clear();
+  auto consider = [&](uint32_t i, uint32_t j) {
+    if (spheres.body[j] == spheres.body[i]) return;
+    const double cut = spheres.radius[i] + spheres.radius[j] + skin_m_;
+    if ((spheres.pos[j] - spheres.pos[i]).squaredNorm() < cut * cut) {
+      found_pairs_.emplace_back(std::min(i, j), std::max(i, j));
+    }
+  };
+  for (int cz = 0; cz < nz; ++cz) {
+    for (int cy = 0; cy < ny; ++cy) {
+      for (int cx = 0; cx < nx; ++cx) {
+        const size_t c = (static_cast<size_t>(cz) * ny + cy) * nx + cx;
+        for (uint32_t si = cell_start_[c]; si < cell_start_[c + 1]; ++si) {
+          const uint32_t i = sorted_[si];
+          for (uint32_t sj = si + 1; sj < cell_start_[c + 1]; ++sj) consider(i, sorted_[sj]);
+          for (const auto& o : kAhead) {
+            const int x = cx + o[0], y = cy + o[1], z = cz + o[2];
+            if (x < 0 || x >= nx || y < 0 || y >= ny || z >= nz) continue;
+            const size_t c2 = (static_cast<size_t>(z) * ny + y) * nx + x;
+            for (uint32_t sj = cell_start_[c2]; sj < cell_start_[c2 + 1]; ++sj) consider(i, sorted_[sj]);
           }
         }
       }
     }
-    std::sort(found.begin(), found.end());
+  }
+  // Rows by the smaller index, partners ascending: the same list the order of the
+  // pairs found does not change.
+  for (const auto& pr : found_pairs_) ++new_offsets_[pr.first + 1];
+  for (size_t i = 0; i < n; ++i) new_offsets_[i + 1] += new_offsets_[i];
+  new_partners_.resize(found_pairs_.size());
+  {
+    std::vector<uint32_t> fill(new_offsets_.begin(), new_offsets_.end() - 1);
+    for (const auto& pr : found_pairs_) new_partners_[fill[pr.first]++] = pr.second;
+  }
+  new_states_.resize(new_partners_.size());
+  for (size_t i = 0; i < n; ++i) {
+    std::sort(new_partners_.begin() + new_offsets_[i], new_partners_.begin() + new_offsets_[i + 1]);
     // Merge with the old sorted partner list of i to carry history over.
     uint32_t k_old = (i + 1 < offsets_.size()) ? offsets_[i] : 0;
     const uint32_t k_old_end = (i + 1 < offsets_.size()) ? offsets_[i + 1] : 0;
-    for (uint32_t j : found) {
+    for (uint32_t k = new_offsets_[i]; k < new_offsets_[i + 1]; ++k) {
+      const uint32_t j = new_partners_[k];
       while (k_old < k_old_end && partners_[k_old] < j) ++k_old;
-      new_partners_.push_back(j);
-      new_states_.push_back((k_old < k_old_end && partners_[k_old] == j) ? states_[k_old] : contact::ContactState{});
+      new_states_[k] = (k_old < k_old_end && partners_[k_old] == j) ? states_[k_old] : contact::ContactState{};
     }
-    new_offsets_[i + 1] = static_cast<uint32_t>(new_partners_.size());
   }
   offsets_.swap(new_offsets_);
   partners_.swap(new_partners_);

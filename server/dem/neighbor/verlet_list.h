@@ -3,6 +3,7 @@
 /// r_i + r_j + skin; the list is rebuilt once any sphere has moved more than half
 /// the skin. Contact history lives in the list and is carried across rebuilds.
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "server/dem/contact/pair_model.h"
@@ -53,6 +54,7 @@ class VerletList {
   std::vector<uint32_t> cell_start_, cell_of_, sorted_;
   std::vector<uint32_t> new_offsets_, new_partners_;
   std::vector<contact::ContactState> new_states_;
+  std::vector<std::pair<uint32_t, uint32_t>> found_pairs_;
 };
 
 }  // namespace snowpile::dem
