@@ -215,7 +215,10 @@ void Simulation::compute_forces() {
   double max_ratio = 0.0, max_overlap = 0.0;
   uint32_t active = 0;
 
-#pragma omp parallel num_threads(threads) reduction(max : max_ratio, max_overlap) reduction(+ : active)
+  // Sum of every force, torque and position component: finite exactly when all
+  // are (a NaN or an infinity stays in the sum), checked without another pass.
+  double health = 0.0;
+#pragma omp parallel num_threads(threads) reduction(max : max_ratio, max_overlap) reduction(+ : active, health)
   {
     const int tid = omp_get_thread_num();
     auto& force = thread_force_[tid];
@@ -355,6 +358,7 @@ void Simulation::compute_forces() {
       if (config_.drag_enabled) f += Drag::force(config_.drag, vel_est_[b], bodies_.volume_radius[b]);
       bodies_.force[b] = f;
       bodies_.torque[b] = t;
+      health += f.sum() + t.sum() + bodies_.pos[b].sum();
     }
   }
 
@@ -370,15 +374,13 @@ void Simulation::compute_forces() {
         << bodies_.id[body] << ") (time step too large for the impact speed, or stiffness too low)";
     throw NumericalFault(FaultKind::kExcessiveOverlap, stats_.steps, body, msg.str());
   }
-  // The first body with a non-finite force or position, if any.
-  size_t bad = nb;
-#pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies) reduction(min : bad)
-  for (size_t b = 0; b < nb; ++b) {
-    if (!bodies_.force[b].allFinite() || !bodies_.torque[b].allFinite() || !bodies_.pos[b].allFinite()) {
-      bad = std::min(bad, b);
+  if (!std::isfinite(health)) {
+    // Name the first body with a non-finite force, torque or position.
+    size_t bad = 0;
+    while (bad + 1 < nb && bodies_.force[bad].allFinite() && bodies_.torque[bad].allFinite() &&
+           bodies_.pos[bad].allFinite()) {
+      ++bad;
     }
-  }
-  if (bad < nb) {
     std::ostringstream msg;
     msg << "non-finite force or position on particle " << bad << " at step " << stats_.steps;
     throw NumericalFault(FaultKind::kNonFinite, stats_.steps, static_cast<uint32_t>(bad), msg.str());

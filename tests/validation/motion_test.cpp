@@ -189,3 +189,39 @@ TEST(SynchronizedVerlet, AdhesiveSphereNudgedSidewaysStopsWhereRollingFrictionSa
   for (int i = 0; i < 100000; ++i) sim.step();
   EXPECT_LT(std::abs(sim.bodies().pos[0].x() - x_rest), 1e-3 * rolled) << "creeps after stopping";
 }
+
+TEST(HardCases, NonFiniteStateAndRunawayOverlapEndTheRunNamingTheParticle) {
+  // Health checks (DESIGN.md): a NaN anywhere ends the run with a typed fault that
+  // names the body, and so does an overlap beyond the set fraction of a radius.
+  MaterialProps ice{"ice", 9.7e6, 0.31, 920.0};
+  SimulationConfig config;
+  config.time_step_s = 1e-6;
+  InteractionTable table({ice});
+  table.set(0, 0, {0.0, 0.1, 0.1, 0.5});
+  {
+    Simulation sim(config, table);
+    for (int k = 0; k < 5; ++k) sim.add_sphere(Vec3(0.01 * k, 0, 0), Vec3::Zero(), 1e-4, 0);
+    sim.step();
+    sim.set_velocity(3, Vec3(std::nan(""), 0, 0));
+    try {
+      sim.step();
+      FAIL() << "a NaN velocity ran on";
+    } catch (const NumericalFault& fault) {
+      EXPECT_EQ(fault.kind(), FaultKind::kNonFinite);
+      EXPECT_EQ(fault.body(), 3u);
+      EXPECT_NE(std::string(fault.what()).find("particle 3"), std::string::npos) << fault.what();
+    }
+  }
+  {
+    Simulation sim(config, table);
+    sim.add_sphere(Vec3(0, 0, 0), Vec3::Zero(), 1e-4, 0);
+    sim.add_sphere(Vec3(1.8e-4, 0, 0), Vec3::Zero(), 1e-4, 0);  // 20% of a radius deep
+    try {
+      sim.step();
+      FAIL() << "a 20% overlap ran on";
+    } catch (const NumericalFault& fault) {
+      EXPECT_EQ(fault.kind(), FaultKind::kExcessiveOverlap);
+      EXPECT_LE(fault.body(), 1u);
+    }
+  }
+}
