@@ -205,7 +205,7 @@ int main(int argc, char** argv) {
       "Tanneru 2020, 'Snow contamination on cars'. Parameters are the fields of the\n"
       "JobSpec proto (proto/snowpile/v1/spec.proto); units are in the field names.\n\n"
       "Examples:\n"
-      "  snowpile run repose --preset quick                    a small pile in about two minutes\n"
+      "  snowpile run repose --preset quick                    a small pile in about half a minute\n"
       "  snowpile run repose --preset thesis --output out/     the thesis pile, particles for ParaView\n"
       "  snowpile measure out/final.vtp                        re-measure a pile from its particles\n"
       "  snowpile run impact                                   thesis defaults\n"
