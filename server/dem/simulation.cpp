@@ -323,10 +323,10 @@ void Simulation::compute_forces() {
         in.v_rel = vel_est_[bi] + omega_est_[bi].cross(arm_i);
         in.slip_rel = bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i);
         in.omega_rel = bodies_.omega[bi];
-        const bool ii = turns(bi);
+        const bool turns_i = turns(bi);
         in.rolling_inertia_kg_m2 =
-            ii ? scalar_inertia(bodies_.inertia[bi]) + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
-        in.rolling_compliance = ii ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
+            turns_i ? scalar_inertia(bodies_.inertia[bi]) + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
+        in.rolling_compliance = turns_i ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
         in.dt_s = dt;
         const auto& pair = interactions_.pair(spheres_.material[i], walls_[w].material);
         const auto out = contact::evaluate_contact(options, pair, in, state);
@@ -541,6 +541,10 @@ void Simulation::check_energy() {
   }
 }
 
+double Simulation::smallest_radius_m() const {
+  return spheres_.radius.empty() ? kInf : *std::min_element(spheres_.radius.begin(), spheres_.radius.end());
+}
+
 void Simulation::adapt_skin() {
   // The skin trades rebuilds against pairs checked every step: a pour (most
   // grains falling, a rebuild every few dozen steps) runs 13% faster with twice
@@ -549,8 +553,7 @@ void Simulation::adapt_skin() {
   // while they are rare, within [0.2, 1.2] of the smallest radius. It changes only
   // here, right before a build, so the half-skin test always matches the list.
   if (config_.neighbor_skin_m > 0.0 || spheres_.size() == 0) return;
-  double r_min = kInf;
-  for (double r : spheres_.radius) r_min = std::min(r_min, r);
+  const double r_min = smallest_radius_m();
   double skin = neighbors_.skin_m();
   if (steps_since_rebuild_ < kFrequentRebuildSteps) skin *= 1.25;
   if (steps_since_rebuild_ > kRareRebuildSteps) skin *= 0.8;
@@ -560,8 +563,7 @@ void Simulation::adapt_skin() {
 void Simulation::step() {
   const double dt = config_.time_step_s;
   if (neighbors_.skin_m() <= 0.0) {
-    double r_min = kInf;
-    for (double r : spheres_.radius) r_min = std::min(r_min, r);
+    const double r_min = smallest_radius_m();
     neighbors_.set_skin(config_.neighbor_skin_m > 0.0 ? config_.neighbor_skin_m
                                                       : 0.4 * (r_min < kInf ? r_min : 1e-3));
   }
@@ -597,7 +599,7 @@ void Simulation::step() {
   }
   update_sphere_positions();
   ++steps_since_rebuild_;
-  if (neighbors_.needs_rebuild(spheres_, threads)) {
+  if (neighbors_.needs_rebuild(spheres_, nb >= kParallelBodies ? threads : 1)) {
     adapt_skin();
     neighbors_.rebuild(spheres_);
     steps_since_rebuild_ = 0;

@@ -146,6 +146,7 @@ class Simulation {
 
  private:
   int thread_count() const;
+  double smallest_radius_m() const;  // of the spheres; infinity with none
   void adapt_skin();
   void update_sphere_positions();
   void compute_forces();

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 
 #include "server/dem/contact/jkr_adhesion.h"
 #include "server/dem/simulation.h"
@@ -198,30 +199,32 @@ TEST(HardCases, NonFiniteStateAndRunawayOverlapEndTheRunNamingTheParticle) {
   config.time_step_s = 1e-6;
   InteractionTable table({ice});
   table.set(0, 0, {0.0, 0.1, 0.1, 0.5});
+  auto fault_of_next_step = [](Simulation& sim) -> std::optional<NumericalFault> {
+    try {
+      sim.step();
+    } catch (const NumericalFault& fault) {
+      return fault;
+    }
+    return std::nullopt;
+  };
   {
     Simulation sim(config, table);
     for (int k = 0; k < 5; ++k) sim.add_sphere(Vec3(0.01 * k, 0, 0), Vec3::Zero(), 1e-4, 0);
     sim.step();
     sim.set_velocity(3, Vec3(std::nan(""), 0, 0));
-    try {
-      sim.step();
-      FAIL() << "a NaN velocity ran on";
-    } catch (const NumericalFault& fault) {
-      EXPECT_EQ(fault.kind(), FaultKind::kNonFinite);
-      EXPECT_EQ(fault.body(), 3u);
-      EXPECT_NE(std::string(fault.what()).find("particle 3"), std::string::npos) << fault.what();
-    }
+    const auto fault = fault_of_next_step(sim);
+    ASSERT_TRUE(fault.has_value()) << "a NaN velocity ran on";
+    EXPECT_EQ(fault->kind(), FaultKind::kNonFinite);
+    EXPECT_EQ(fault->body(), 3u);
+    EXPECT_NE(std::string(fault->what()).find("particle 3"), std::string::npos) << fault->what();
   }
   {
     Simulation sim(config, table);
     sim.add_sphere(Vec3(0, 0, 0), Vec3::Zero(), 1e-4, 0);
     sim.add_sphere(Vec3(1.8e-4, 0, 0), Vec3::Zero(), 1e-4, 0);  // 20% of a radius deep
-    try {
-      sim.step();
-      FAIL() << "a 20% overlap ran on";
-    } catch (const NumericalFault& fault) {
-      EXPECT_EQ(fault.kind(), FaultKind::kExcessiveOverlap);
-      EXPECT_LE(fault.body(), 1u);
-    }
+    const auto fault = fault_of_next_step(sim);
+    ASSERT_TRUE(fault.has_value()) << "a 20% overlap ran on";
+    EXPECT_EQ(fault->kind(), FaultKind::kExcessiveOverlap);
+    EXPECT_LE(fault->body(), 1u);
   }
 }

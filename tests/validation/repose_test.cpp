@@ -41,8 +41,9 @@ TEST(Repose, GrainPlatformHoldsASphereInAHollowAtItsGeometricHeight) {
   // The grain-covered platform (repose.platform_grain_radius_m): a hexagonal layer
   // with tops at z = 0, pitch 2r(1 + 1e-3). A sphere of the same radius dropped over
   // the centre of three neighbours comes to rest touching all three, its centre
-  // sqrt(4 r^2 - pitch^2 / 3) above theirs (plane geometry), less a Hertz overlap of
-  // ~1e-8 m; it is held up by fixed grains, and they do not move.
+  // sqrt(4 r^2 - pitch^2 / 3) above theirs (plane geometry), less the Hertz
+  // sinkage under its weight (~1.6e-8 m); it is held up by fixed grains, and they
+  // do not move.
   constexpr double r = 200e-6;
   const auto centres = dem::platform_grain_centres(0.003, r);
   ASSERT_GT(centres.size(), 150u);
@@ -64,8 +65,17 @@ TEST(Repose, GrainPlatformHoldsASphereInAHollowAtItsGeometricHeight) {
   const dem::Vec3 hollow(0.5 * pitch, pitch / (2.0 * std::sqrt(3.0)), 0.0);
   const uint32_t ball = sim.add_sphere(hollow + dem::Vec3(0, 0, 2.0 * r), dem::Vec3::Zero(), r, 0);
   for (int i = 0; i < 40000; ++i) sim.step();
-  const double expected_z = -r + std::sqrt(4.0 * r * r - pitch * pitch / 3.0);
-  EXPECT_NEAR(sim.bodies().pos[ball].z(), expected_z, 1e-7);
+  // Touching height, then the Hertz sinkage: each of the three contacts carries
+  // F = m g / (3 cos θ), overlaps δ = (3F / (4 E* sqrt(R*)))^(2/3) (eq. 2.3), and
+  // the centre drops δ / cos θ.
+  const double touching_h = std::sqrt(4.0 * r * r - pitch * pitch / 3.0);
+  const double cos_theta = touching_h / (2.0 * r);
+  const double mass = 920.0 * 4.0 / 3.0 * M_PI * r * r * r;
+  const double e_eff = 9.7e6 / (2.0 * (1.0 - 0.31 * 0.31));
+  const double contact_force = mass * 9.81 / (3.0 * cos_theta);
+  const double overlap = std::pow(3.0 * contact_force / (4.0 * e_eff * std::sqrt(0.5 * r)), 2.0 / 3.0);
+  const double expected_z = -r + touching_h - overlap / cos_theta;
+  EXPECT_NEAR(sim.bodies().pos[ball].z(), expected_z, 2e-9);
   EXPECT_NEAR(sim.bodies().pos[ball].x(), hollow.x(), 1e-7);
   EXPECT_LT(sim.bodies().vel[ball].norm(), 1e-4);
   EXPECT_EQ(sim.stats().active_contacts, 3u);

@@ -9,12 +9,12 @@ struct HertzNormal {
   /// F_n = 4/3 E* sqrt(R*) delta^(3/2) (eq. 2.3); zero when apart.
   static double force_n(double e_eff_pa, double r_eff_m, double overlap_m) {
     if (overlap_m <= 0.0) return 0.0;
-    return 4.0 / 3.0 * e_eff_pa * std::sqrt(r_eff_m) * overlap_m * std::sqrt(overlap_m);
+    return force_at_radius_n(e_eff_pa, std::sqrt(r_eff_m * overlap_m), overlap_m);
   }
   /// k_n = dF/ddelta = 2 E* sqrt(R* delta) (eq. 2.5) = 2 E* a with a = sqrt(R* delta).
   static double stiffness_n_m(double e_eff_pa, double r_eff_m, double overlap_m) {
     if (overlap_m <= 0.0) return 0.0;
-    return 2.0 * e_eff_pa * std::sqrt(r_eff_m * overlap_m);
+    return stiffness_at_radius_n_m(e_eff_pa, std::sqrt(r_eff_m * overlap_m));
   }
   /// The same two with the contact radius a = sqrt(R* delta) already known (one
   /// square root a contact instead of three).

@@ -21,6 +21,13 @@ class CheckpointError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The contact history's fields, in one list for saving and loading.
+template <class State, class Archive>
+void contact_state_fields(State& c, Archive& archive) {
+  archive(c.tangential_spring_m, c.rolling_moment_n_m, c.damping_beta, c.jkr_a0_m, c.jkr_overlap_per_unit, c.jkr_root,
+          c.active);
+}
+
 /// Appends plain values and arrays of them to a byte string. `w(a, b, c)` puts
 /// each in turn, so one field list, called with a writer or a reader, both saves
 /// and loads.
@@ -41,15 +48,7 @@ class StateWriter {
   void put(const Quat& q) {
     for (int k = 0; k < 4; ++k) put(q.coeffs()[k]);
   }
-  void put(const contact::ContactState& c) {
-    put(c.tangential_spring_m);
-    put(c.rolling_moment_n_m);
-    put(c.damping_beta);
-    put(c.jkr_a0_m);
-    put(c.jkr_overlap_per_unit);
-    put(c.jkr_root);
-    put(c.active);
-  }
+  void put(const contact::ContactState& c) { contact_state_fields(c, *this); }
   void put(const std::string& s) {
     put(static_cast<uint64_t>(s.size()));
     bytes_.append(s);
@@ -93,15 +92,7 @@ class StateReader {
   void get(Quat& q) {
     for (int k = 0; k < 4; ++k) get(q.coeffs()[k]);
   }
-  void get(contact::ContactState& c) {
-    get(c.tangential_spring_m);
-    get(c.rolling_moment_n_m);
-    get(c.damping_beta);
-    get(c.jkr_a0_m);
-    get(c.jkr_overlap_per_unit);
-    get(c.jkr_root);
-    get(c.active);
-  }
+  void get(contact::ContactState& c) { contact_state_fields(c, *this); }
   void get(std::string& s) {
     uint64_t n = 0;
     get(n);

@@ -10,7 +10,7 @@ bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
   const double limit2 = 0.25 * skin_m_ * skin_m_;
   const size_t n = spheres.size();
   bool moved = false;
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1 && n >= 4096) reduction(|| : moved)
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) reduction(|| : moved)
   for (size_t i = 0; i < n; ++i) {
     moved = moved || (spheres.pos[i] - built_pos_[i]).squaredNorm() > limit2;
   }
@@ -97,8 +97,8 @@ void VerletList::rebuild(const Spheres& spheres) {
       }
     }
   }
-  // Rows by the smaller index, partners ascending: the same list the order of the
-  // pairs found does not change.
+  // Rows by the smaller index, partners ascending, whatever order the pairs were
+  // found in: the same list as before, so forces add up in the same order.
   for (const auto& pr : found_pairs_) ++new_offsets_[pr.first + 1];
   for (size_t i = 0; i < n; ++i) new_offsets_[i + 1] += new_offsets_[i];
   new_partners_.resize(found_pairs_.size());

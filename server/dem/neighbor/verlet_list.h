@@ -20,7 +20,7 @@ class VerletList {
   double skin_m() const { return skin_m_; }
 
   /// True when some sphere moved more than skin/2 since the last build (or the
-  /// sphere count changed).
+  /// sphere count changed). `threads` > 1 splits the scan (worth it for thousands).
   bool needs_rebuild(const Spheres& spheres, int threads = 1) const;
 
   /// Rebuilds the pair list in O(N) with a cell grid; pairs inside one body are
