@@ -284,15 +284,25 @@ BulkDensity bulk_density_in_cube(const std::vector<PileSphere>& spheres, double 
     }
   }
   if (near.empty()) return out;
+  // A dense grid of cells one largest diameter wide over the cube and a cell of
+  // margin, spheres counting-sorted by cell (a hash map here took 0.4 s of a
+  // 14 s pile run: docs/performance.md).
   const double cell = 2.0 * r_max;
-  auto key = [&](int x, int y, int z) {
-    return (static_cast<int64_t>(x) * 73856093) ^ (static_cast<int64_t>(y) * 19349663) ^
-           (static_cast<int64_t>(z) * 83492791);
-  };
-  auto cell_of = [&](double v, double origin) { return static_cast<int>(std::floor((v - origin) / cell)); };
-  std::unordered_multimap<int64_t, const PileSphere*> grid;
-  for (const auto* s : near) {
-    grid.emplace(key(cell_of(s->pos.x(), lo.x()), cell_of(s->pos.y(), lo.y()), cell_of(s->pos.z(), lo.z())), s);
+  const Vec3 origin = lo - Vec3::Constant(cell);
+  const int n = static_cast<int>(std::ceil(side / cell)) + 3;
+  auto cell_of = [&](double v, double o) { return std::clamp(static_cast<int>(std::floor((v - o) / cell)), 0, n - 1); };
+  auto index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * n + y) * n + x; };
+  std::vector<uint32_t> start(static_cast<size_t>(n) * n * n + 1, 0), cell_index(near.size());
+  for (size_t k = 0; k < near.size(); ++k) {
+    const Vec3& p = near[k]->pos;
+    cell_index[k] = static_cast<uint32_t>(index(cell_of(p.x(), origin.x()), cell_of(p.y(), origin.y()), cell_of(p.z(), origin.z())));
+    ++start[cell_index[k] + 1];
+  }
+  for (size_t c = 0; c + 1 < start.size(); ++c) start[c + 1] += start[c];
+  std::vector<const PileSphere*> sorted(near.size());
+  {
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (size_t k = 0; k < near.size(); ++k) sorted[fill[cell_index[k]]++] = near[k];
   }
   // Quasi-random points (the R3 Kronecker sequence, Roberts 2018) rather than a
   // regular lattice, which would alias with an ordered packing.
@@ -300,17 +310,18 @@ BulkDensity bulk_density_in_cube(const std::vector<PileSphere>& spheres, double 
   const double g = 1.22074408460575947536;
   const Vec3 alpha(1.0 / g, 1.0 / (g * g), 1.0 / (g * g * g));
   long inside = 0;
-  for (long n = 0; n < points; ++n) {
-    const Vec3 u = (0.5 + alpha.array() * static_cast<double>(n + 1)).unaryExpr([](double v) { return v - std::floor(v); });
+  for (long m = 0; m < points; ++m) {
+    const Vec3 u = (0.5 + alpha.array() * static_cast<double>(m + 1)).unaryExpr([](double v) { return v - std::floor(v); });
     const Vec3 p = lo + side * u;
-    const int cx = cell_of(p.x(), lo.x()), cy = cell_of(p.y(), lo.y()), cz = cell_of(p.z(), lo.z());
+    // The point is inside the cube, so its cell and the cells around it are on the grid.
+    const int cx = cell_of(p.x(), origin.x()), cy = cell_of(p.y(), origin.y()), cz = cell_of(p.z(), origin.z());
     bool hit = false;
-    for (int dx = -1; dx <= 1 && !hit; ++dx)
-      for (int dy = -1; dy <= 1 && !hit; ++dy)
-        for (int dz = -1; dz <= 1 && !hit; ++dz) {
-          auto range = grid.equal_range(key(cx + dx, cy + dy, cz + dz));
-          for (auto it = range.first; it != range.second; ++it) {
-            const auto* s = it->second;
+    for (int z = cz - 1; z <= cz + 1 && !hit; ++z)
+      for (int y = cy - 1; y <= cy + 1 && !hit; ++y)
+        for (int x = cx - 1; x <= cx + 1 && !hit; ++x) {
+          const size_t c = index(x, y, z);
+          for (uint32_t k = start[c]; k < start[c + 1]; ++k) {
+            const auto* s = sorted[k];
             if ((s->pos - p).squaredNorm() < s->radius_m * s->radius_m) {
               hit = true;
               break;
