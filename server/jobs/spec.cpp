@@ -104,6 +104,7 @@ void default_contact(v1::ContactModel& c, bool restitution_given) {
   if (c.adhesion() == v1::ADHESION_MODEL_UNSPECIFIED) c.set_adhesion(v1::ADHESION_JKR);
   if (c.jkr_detachment() == v1::JKR_DETACHMENT_UNSPECIFIED) c.set_jkr_detachment(v1::JKR_DETACH_END_POINT);
   if (c.friction_cap() == v1::FRICTION_CAP_UNSPECIFIED) c.set_friction_cap(v1::FRICTION_CAP_REPULSIVE_PART);
+  if (c.tangential_slip() == v1::TANGENTIAL_SLIP_UNSPECIFIED) c.set_tangential_slip(v1::SLIP_SPRING);
   if (c.rolling() == v1::ROLLING_MODEL_UNSPECIFIED) c.set_rolling(v1::ROLLING_CDT);
   if (c.restitution() == v1::RESTITUTION_MODEL_UNSPECIFIED) {
     c.set_restitution(restitution_given ? v1::RESTITUTION_CONSTANT : v1::RESTITUTION_HIGA);
@@ -111,6 +112,8 @@ void default_contact(v1::ContactModel& c, bool restitution_given) {
   if (c.integrator() == v1::INTEGRATOR_UNSPECIFIED) c.set_integrator(v1::INTEGRATOR_SYNCHRONIZED_VERLET);
   if (!c.has_epsd_damping_ratio()) c.set_epsd_damping_ratio(0.3);
   if (!c.has_tabor_separation_m()) c.set_tabor_separation_m(0.4e-9);
+  if (!c.has_sds_rolling_stiffness_n_m()) c.set_sds_rolling_stiffness_n_m(0.0);
+  if (!c.has_sds_rolling_damping_n_s_m()) c.set_sds_rolling_damping_n_s_m(0.0);
 }
 
 void default_numerics(v1::Numerics& n) {
@@ -134,6 +137,11 @@ void check_material(const std::string& path, const v1::Material& m) {
 void check_contact(const std::string& path, const v1::ContactModel& c) {
   check(path + ".epsd_damping_ratio", c.epsd_damping_ratio(), kDampingRatio);
   check(path + ".tabor_separation_m", c.tabor_separation_m(), kSeparation);
+  // The SDS spring must exist when SDS rolls; otherwise 0 (unused) is fine.
+  const bool sds = c.rolling() == v1::ROLLING_SDS;
+  check(path + ".sds_rolling_stiffness_n_m", c.sds_rolling_stiffness_n_m(),
+        {0.0, 1e9, sds, false, sds ? "N/m (needed by rolling = ROLLING_SDS)" : "N/m"});
+  check(path + ".sds_rolling_damping_n_s_m", c.sds_rolling_damping_n_s_m(), {0.0, 1e3, false, false, "N s/m"});
 }
 
 void check_numerics(const std::string& path, const v1::Numerics& n) {
@@ -171,14 +179,19 @@ dem::contact::ContactOptions to_options(const v1::ContactModel& c) {
     case v1::FRICTION_CAP_SHIFTED_PULLOFF: o.friction_cap = FrictionCapKind::kShiftedPulloff; break;
     default: o.friction_cap = FrictionCapKind::kRepulsivePart; break;
   }
+  o.tangential_slip =
+      c.tangential_slip() == v1::SLIP_TOTAL_FORCE ? TangentialSlipKind::kTotalForce : TangentialSlipKind::kSpring;
   switch (c.rolling()) {
     case v1::ROLLING_NONE: o.rolling = RollingKind::kNone; break;
     case v1::ROLLING_CDT_ADHESIVE: o.rolling = RollingKind::kCdtAdhesive; break;
     case v1::ROLLING_EPSD: o.rolling = RollingKind::kEpsd; break;
+    case v1::ROLLING_SDS: o.rolling = RollingKind::kSds; break;
     default: o.rolling = RollingKind::kCdt; break;
   }
   o.restitution = c.restitution() == v1::RESTITUTION_CONSTANT ? RestitutionKind::kConstant : RestitutionKind::kHiga;
   o.epsd_damping_ratio = c.epsd_damping_ratio();
+  o.sds_rolling_stiffness_n_m = c.sds_rolling_stiffness_n_m();
+  o.sds_rolling_damping_n_s_m = c.sds_rolling_damping_n_s_m();
   return o;
 }
 

@@ -184,6 +184,33 @@ TEST(Mindlin, SticksBelowAndSlidesAtTheCoulombLimit) {
   EXPECT_EQ(spring.z(), 0.0);
 }
 
+TEST(Mindlin, TotalForceLimitKeepsTheSpringOnTheCappedForce) {
+  // Steady sliding at v_t with a dashpot c: the force sits on the limit, against
+  // the slip, in both forms; they differ in the spring they keep. The
+  // spring-only limit holds the spring at cap/k (and switches the dashpot off);
+  // the total-force limit (Luding 2008) keeps the spring that, with the
+  // dashpot, gives the capped force: (cap - c |v_t|)/k.
+  const Vec3 n = Vec3::UnitZ();
+  const Vec3 vt(2e-3, 0, 0);
+  const double k = 1e4, c = 100.0, cap = 1.0, dt = 1e-6;
+  Vec3 spring_only = Vec3::Zero(), total = Vec3::Zero();
+  Vec3 f_spring_only, f_total;
+  for (int step = 0; step < 200000; ++step) {
+    f_spring_only = MindlinTangential::force(spring_only, n, vt, vt, dt, k, c, cap);
+    f_total = MindlinTangential::force_total_capped(total, n, vt, vt, dt, k, c, cap);
+  }
+  EXPECT_NEAR(f_spring_only.x(), -cap, 1e-12);
+  EXPECT_NEAR(f_total.x(), -cap, 1e-12);
+  EXPECT_NEAR(spring_only.x(), cap / k, 1e-15);
+  EXPECT_NEAR(total.x(), (cap - c * vt.x()) / k, 1e-15);
+  // Below the limit both are the same spring plus dashpot.
+  Vec3 a = Vec3::Zero(), b = Vec3::Zero();
+  const Vec3 fa = MindlinTangential::force(a, n, vt, vt, dt, k, c, 10.0);
+  const Vec3 fb = MindlinTangential::force_total_capped(b, n, vt, vt, dt, k, c, 10.0);
+  EXPECT_EQ(fa, fb);
+  EXPECT_NEAR(fa.x(), -k * vt.x() * dt - c * vt.x(), 1e-15);
+}
+
 TEST(Rolling, CdtTorqueNeverReversesRollingInOneStep) {
   EXPECT_DOUBLE_EQ(RollingCdt::moment_per_lever_n(0.1, 2.0, 1.0), 0.2);
   EXPECT_DOUBLE_EQ(RollingCdt::moment_per_lever_n(0.1, 2.0, 0.05), 0.05);
@@ -199,6 +226,26 @@ TEST(Rolling, EpsdSpringYieldsAtMuRRN) {
   for (int i = 0; i < 100000; ++i) m = RollingEpsd::moment(spring, n, w, 1e-6, kr, 1e-12, 0.3, 1e-6);
   EXPECT_NEAR(m.norm(), 1e-6, 1e-18);
   EXPECT_LT(m.y(), 0.0);
+}
+
+TEST(Rolling, SdsSliderKeepsTheSpringOnTheCappedMoment) {
+  // LAMMPS's sds as moments: below the cap the spring k_r theta plus the dashpot
+  // c_r w; in steady rolling the moment sits on the cap, against the rolling,
+  // and the spring is the cap less the dashpot (Luding's slider).
+  const Vec3 n = Vec3::UnitZ();
+  const Vec3 w(0, 10.0, 0);
+  const double kr = 1.31 * 1e-8, cr = 8.5e-5 * 1e-8, cap = 1e-9, dt = 1e-6;
+  Vec3 spring = Vec3::Zero();
+  Vec3 m = RollingSds::moment(spring, n, w, dt, kr, cr, cap);
+  EXPECT_NEAR(m.y(), -kr * 10.0 * dt - cr * 10.0, 1e-24);
+  for (int i = 0; i < 100000; ++i) m = RollingSds::moment(spring, n, w, dt, kr, cr, cap);
+  EXPECT_NEAR(m.y(), -cap, 1e-21);
+  EXPECT_NEAR(spring.y(), -cap + cr * 10.0, 1e-21);
+  // A spring tilted out of the tangent plane comes back at its old size.
+  spring = Vec3(3e-10, 0, 4e-10);
+  RollingSds::moment(spring, n, Vec3::Zero(), dt, kr, cr, 1.0);
+  EXPECT_NEAR(spring.norm(), 5e-10, 1e-24);
+  EXPECT_EQ(spring.z(), 0.0);
 }
 
 TEST(PairModel, JkrFormsOnTouchOnly) {

@@ -57,6 +57,19 @@ TEST(Spec, OutOfRangeNamesFieldValueAndRange) {
   EXPECT_EQ(refusal_field(R"({"impact": {"work_of_adhesion_j_m2": "NaN"}})").substr(0, 29), "impact.work_of_adhesion_j_m2 ");
 }
 
+TEST(Spec, SdsRollingNeedsItsSpring) {
+  // ROLLING_SDS has no default spring: without one the spec is refused, naming
+  // the field and the range; any other rolling law leaves the SDS fields unused.
+  const auto r = refusal_field(R"({"impact": {"contact": {"rolling": "ROLLING_SDS"}}})");
+  EXPECT_EQ(r.substr(0, r.find(" |")), "impact.contact.sds_rolling_stiffness_n_m");
+  EXPECT_NE(r.find("(0, 1e+09] N/m (needed by rolling = ROLLING_SDS)"), std::string::npos) << r;
+  EXPECT_EQ(refusal_field(R"({"impact": {"contact": {"rolling": "ROLLING_SDS", "sds_rolling_stiffness_n_m": 1.31,
+                                                     "sds_rolling_damping_n_s_m": 8.5e-5}}})"), "");
+  EXPECT_EQ(refusal_field(R"({"impact": {"contact": {"sds_rolling_damping_n_s_m": -1}}})").substr(0, 41),
+            "impact.contact.sds_rolling_damping_n_s_m ");
+  EXPECT_EQ(refusal_field(R"({"impact": {}})"), "");
+}
+
 TEST(Spec, PlatformGrainsAreZeroOrFitThePlatform) {
   EXPECT_EQ(refusal_field(R"({"repose": {"platform_grain_radius_m": 2e-4}})"), "");
   EXPECT_EQ(refusal_field(R"({"repose": {"platform_grain_radius_m": 0}})"), "");

@@ -114,11 +114,25 @@ ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& 
   const Vec3 slip_t = in.slip_rel - in.slip_rel.dot(in.normal) * in.normal;
   const double k_t = MindlinTangential::stiffness_n_m(pair.g_eff_pa, n.radius_m);
   const double c_t = Damping::coefficient_n_s_m(state.damping_beta, k_t, in.m_eff_kg);
-  const Vec3 f_t = MindlinTangential::force(state.tangential_spring_m, in.normal, slip_t, v_t, in.dt_s, k_t, c_t,
-                                            pair.sliding_friction * cap_force);
+  const double slide_n = pair.sliding_friction * cap_force;
+  const Vec3 f_t =
+      options.tangential_slip == TangentialSlipKind::kTotalForce
+          ? MindlinTangential::force_total_capped(state.tangential_spring_m, in.normal, slip_t, v_t, in.dt_s, k_t,
+                                                  c_t, slide_n)
+          : MindlinTangential::force(state.tangential_spring_m, in.normal, slip_t, v_t, in.dt_s, k_t, c_t, slide_n);
   out.force_on_i = f_n * in.normal + f_t;
 
   if (options.rolling == RollingKind::kNone || pair.rolling_friction <= 0.0) return out;
+  if (options.rolling == RollingKind::kSds) {
+    const double r2 = in.r_eff_m * in.r_eff_m;
+    const Vec3 omega_roll = in.omega_rel - in.omega_rel.dot(in.normal) * in.normal;
+    const Vec3 m = RollingSds::moment(state.rolling_moment_n_m, in.normal, omega_roll, in.dt_s,
+                                      options.sds_rolling_stiffness_n_m * r2, options.sds_rolling_damping_n_s_m * r2,
+                                      pair.rolling_friction * in.r_eff_m * cap_force);
+    out.rolling_torque_i = m;
+    out.rolling_torque_j = -m;
+    return out;
+  }
   if (options.rolling == RollingKind::kEpsd) {
     const Vec3 omega_roll = in.omega_rel - in.omega_rel.dot(in.normal) * in.normal;
     const double k_r = RollingEpsd::stiffness_n_m_rad(n.stiffness_n_m, pair.rolling_friction, in.r_eff_m);

@@ -11,7 +11,9 @@ namespace snowpile::dem::contact {
 
 enum class AdhesionKind : uint8_t { kNone, kJkr, kDmt };
 enum class FrictionCapKind : uint8_t { kRepulsivePart, kNetForce, kShiftedPulloff };
-enum class RollingKind : uint8_t { kNone, kCdt, kCdtAdhesive, kEpsd };
+/// What the Coulomb limit caps once a contact slides (MindlinTangential).
+enum class TangentialSlipKind : uint8_t { kSpring, kTotalForce };
+enum class RollingKind : uint8_t { kNone, kCdt, kCdtAdhesive, kEpsd, kSds };
 enum class RestitutionKind : uint8_t { kConstant, kHiga };
 
 /// Which laws are on: one per scene.
@@ -19,9 +21,12 @@ struct ContactOptions {
   AdhesionKind adhesion = AdhesionKind::kJkr;
   JkrDetachRule jkr_detach = JkrDetachRule::kEndPoint;
   FrictionCapKind friction_cap = FrictionCapKind::kRepulsivePart;
+  TangentialSlipKind tangential_slip = TangentialSlipKind::kSpring;
   RollingKind rolling = RollingKind::kCdt;
   RestitutionKind restitution = RestitutionKind::kHiga;
   double epsd_damping_ratio = 0.3;
+  double sds_rolling_stiffness_n_m = 0.0;  // kSds: k_roll on the rolling displacement R* theta
+  double sds_rolling_damping_n_s_m = 0.0;  // kSds: gamma_roll
 };
 
 /// Parameters of one pair of materials, resolved before the run (thesis table 4.1).

@@ -46,4 +46,29 @@ struct RollingEpsd {
   }
 };
 
+/// LAMMPS's spring-dashpot-slider rolling (`rolling sds k_roll gamma_roll mu_roll`,
+/// the slider as in Luding 2008, doi:10.1007/s10035-008-0099-x): a constant spring
+/// and dashpot on the rolling displacement R* theta, their sum capped at
+/// mu_r R* N, the spring reset to match the capped moment. As moments:
+/// k_r = k_roll R*^2 and c_r = gamma_roll R*^2.
+struct RollingSds {
+  static Vec3 moment(Vec3& spring_moment_n_m, const Vec3& normal, const Vec3& omega_roll, double dt_s,
+                     double stiffness_n_m_rad, double damping_n_m_s, double max_moment_n_m) {
+    // The stored spring follows the tangent plane at its old size, as the
+    // tangential spring does.
+    const double old_len2 = spring_moment_n_m.squaredNorm();
+    spring_moment_n_m -= spring_moment_n_m.dot(normal) * normal;
+    const double new_len2 = spring_moment_n_m.squaredNorm();
+    if (new_len2 > 0.0 && new_len2 != old_len2) spring_moment_n_m *= std::sqrt(old_len2 / new_len2);
+    spring_moment_n_m -= stiffness_n_m_rad * omega_roll * dt_s;
+    Vec3 m = spring_moment_n_m - damping_n_m_s * omega_roll;
+    const double len2 = m.squaredNorm();
+    if (len2 > max_moment_n_m * max_moment_n_m) {
+      m *= max_moment_n_m / std::sqrt(len2);
+      spring_moment_n_m = m + damping_n_m_s * omega_roll;
+    }
+    return m;
+  }
+};
+
 }  // namespace snowpile::dem::contact
