@@ -3,26 +3,36 @@
 # Debian's LAMMPS (deploy/setup.sh --peers), one after the other, one thread
 # each, the same particles, laws and step; both piles measured by `snowpile
 # measure`. Prints one line per run: wall time, steps, particle-steps per
-# second, angle.
-#   tests/bench/lammps/compare.sh [SEED]
+# second, angle. --angles skips the second snowpile run (freezing on), which
+# only the timing needs.
+#   tests/bench/lammps/compare.sh [SEED] [--angles]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../../.." && pwd)
 cli=${SNOWPILE_BUILD_DIR:-$root/build}/client/snowpile
 seed=${1:-7}
+angles_only=${2:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
 # snowpile set to LAMMPS's laws: JKR breaking at maximum tension, the sliding
-# and rolling caps on |F_ne + 2F_c|, spring-dashpot-slider rolling (EPSD),
-# constant restitution 0.6, no drag, and a platform of fixed 200 um ice grains
-# (LAMMPS's granular walls cannot do JKR in SI units), so one law, ice-ice, acts
-# everywhere in both codes.
+# and rolling caps on |F_ne + 2F_c|, the sliding limit on spring plus dashpot
+# with the spring reset (SLIP_TOTAL_FORCE), LAMMPS's spring-dashpot-slider
+# rolling with its constants (ROLLING_SDS, k_roll 1.31 N/m, gamma_roll
+# 8.5e-5 N s/m), constant restitution 0.6, dashpots on the half-step velocities
+# (classic velocity Verlet, as LAMMPS's nve/sphere), no drag, and a platform of
+# fixed 200 um ice grains (LAMMPS's granular walls cannot do JKR in SI units),
+# so one law, ice-ice, acts everywhere in both codes. Two-grain impacts with
+# these settings agree with LAMMPS to 1e-3, spin braked by rolling included
+# (tests/bench/lammps/impact.sh, tests/validation/lammps_peer_test.cpp).
 matched=(--set seed=$seed --set repose.numerics.threads=1 --set repose.drag=false
   --set repose.platform_grain_radius_m=200e-6
   --set repose.contact.jkr_detachment=JKR_DETACH_MAX_TENSION
   --set repose.contact.friction_cap=FRICTION_CAP_SHIFTED_PULLOFF
-  --set repose.contact.rolling=ROLLING_EPSD --set repose.contact.restitution=RESTITUTION_CONSTANT
+  --set repose.contact.tangential_slip=SLIP_TOTAL_FORCE
+  --set repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET
+  --set repose.contact.rolling=ROLLING_SDS --set repose.contact.sds_rolling_stiffness_n_m=1.31
+  --set repose.contact.sds_rolling_damping_n_s_m=8.5e-5 --set repose.contact.restitution=RESTITUTION_CONSTANT
   --set 'repose.interactions[0].restitution=0.6')
 
 run_snowpile() {  # label, extra sets...
@@ -38,7 +48,7 @@ PY
 }
 
 run_snowpile freezing-off --set repose.freezing.enabled=false
-run_snowpile freezing-on --set repose.freezing.enabled=true
+[ "$angles_only" = --angles ] || run_snowpile freezing-on --set repose.freezing.enabled=true
 pour_s=$(python3 -c "import json; print(json.load(open('$work/freezing-off.json'))['repose']['pour_time_s'])")
 settle_s=$(python3 -c "import json; r=json.load(open('$work/freezing-off.json')); print(r['stats']['simulated_time_s'] - r['repose']['pour_time_s'])")
 
