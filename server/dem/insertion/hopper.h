@@ -35,6 +35,8 @@ class Hopper {
   uint64_t created() const { return created_; }
   uint64_t created_of_type(size_t t) const { return created_per_type_[t]; }
   const HopperConfig& config() const { return config_; }
+  /// Largest distance from a new particle's centre to its surface (clumps included).
+  double max_radius_m() const { return max_radius_m_; }
 
   /// Its random stream and counts, for checkpoints.
   void save_state(StateWriter& out) const;

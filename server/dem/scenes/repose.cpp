@@ -81,6 +81,18 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   const double half_box = 0.5 * std::max(config.hopper_side_m, config.platform_diameter_m) + 0.01;
   const double z_floor = -config.platform_thickness_m - 0.002;
   const double z_ceiling = config.fall_height_m + 0.01;
+  // A grain below the platform top, falling, and farther out than the platform
+  // edge plus a grain diameter has missed the platform for good: nothing is
+  // below it to land on, so it goes now rather than at the floor (a sixth of a
+  // pour's bodies were such grains: docs/performance.md).
+  const double missed_radius = r_platform + 2.0 * hopper.max_radius_m();
+  auto gone = [&](uint32_t i) {
+    const Bodies& b = sim.bodies();
+    const Vec3& p = b.pos[i];
+    if (b.motion[i] == Motion::kKinematic) return false;
+    if (p.z() < 0.0 && b.vel[i].z() <= 0.0 && std::hypot(p.x(), p.y()) > missed_radius) return true;
+    return p.z() < z_floor || p.z() > z_ceiling || std::abs(p.x()) > half_box || std::abs(p.y()) > half_box;
+  };
 
   ReposeOutcome out;
   std::vector<std::pair<double, std::string>> frames;
@@ -165,10 +177,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     }
     if (t >= next_removal) {
       next_removal += config.removal_interval_s;
-      out.deleted += sim.remove_bodies_if([&](uint32_t i) {
-        const Vec3& p = sim.bodies().pos[i];
-        return p.z() < z_floor || p.z() > z_ceiling || std::abs(p.x()) > half_box || std::abs(p.y()) > half_box;
-      });
+      out.deleted += sim.remove_bodies_if(gone);
     }
     if (t >= next_frame) {
       write_frame();
