@@ -4,6 +4,7 @@
 /// doi:10.1016/j.ces.2003.09.037).
 #include <cmath>
 
+#include "server/dem/contact/tangent_plane.h"
 #include "server/dem/types.h"
 
 namespace snowpile::dem::contact {
@@ -57,14 +58,9 @@ struct MindlinTangential {
   }
 
  private:
-  // Keeps the stored spring in the current tangent plane, at its old length (the
-  // contact frame rotates as the bodies roll around each other), then adds the
-  // step's slip.
+  // The stored spring in the current tangent plane at its old length, plus the step's slip.
   static void advance_spring(Vec3& spring_m, const Vec3& normal, const Vec3& slip_t, double dt_s) {
-    const double old_len2 = spring_m.squaredNorm();
-    spring_m -= spring_m.dot(normal) * normal;
-    const double new_len2 = spring_m.squaredNorm();
-    if (new_len2 > 0.0 && new_len2 != old_len2) spring_m *= std::sqrt(old_len2 / new_len2);
+    turn_into_tangent_plane(spring_m, normal);
     spring_m += slip_t * dt_s;
   }
 };

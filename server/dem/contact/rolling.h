@@ -1,10 +1,12 @@
 #pragma once
 /// Rolling resistance. Constant directional torque (CDT), thesis eq. 2.19 and its
 /// adhesion-aware form 2.20 (Ai et al. 2011, model A, doi:10.1016/j.powtec.2010.09.030),
-/// and the elastic-plastic spring-dashpot model (ibid., model C).
+/// the elastic-plastic spring-dashpot model (ibid., model C), and LAMMPS's
+/// constant spring-dashpot-slider.
 #include <algorithm>
 #include <cmath>
 
+#include "server/dem/contact/tangent_plane.h"
 #include "server/dem/types.h"
 
 namespace snowpile::dem::contact {
@@ -54,12 +56,7 @@ struct RollingEpsd {
 struct RollingSds {
   static Vec3 moment(Vec3& spring_moment_n_m, const Vec3& normal, const Vec3& omega_roll, double dt_s,
                      double stiffness_n_m_rad, double damping_n_m_s, double max_moment_n_m) {
-    // The stored spring follows the tangent plane at its old size, as the
-    // tangential spring does.
-    const double old_len2 = spring_moment_n_m.squaredNorm();
-    spring_moment_n_m -= spring_moment_n_m.dot(normal) * normal;
-    const double new_len2 = spring_moment_n_m.squaredNorm();
-    if (new_len2 > 0.0 && new_len2 != old_len2) spring_moment_n_m *= std::sqrt(old_len2 / new_len2);
+    turn_into_tangent_plane(spring_moment_n_m, normal);
     spring_moment_n_m -= stiffness_n_m_rad * omega_roll * dt_s;
     Vec3 m = spring_moment_n_m - damping_n_m_s * omega_roll;
     const double len2 = m.squaredNorm();
