@@ -83,8 +83,8 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   const double z_ceiling = config.fall_height_m + 0.01;
   // A grain below the platform top, falling, and farther out than the platform
   // edge plus a grain diameter has missed the platform for good: nothing is
-  // below it to land on, so it goes now rather than at the floor (a sixth of a
-  // pour's bodies were such grains: docs/performance.md).
+  // below it to land on, so it goes now rather than at the floor (12% of the
+  // small pile's particle-steps were such grains: docs/performance.md).
   const double missed_radius = r_platform + 2.0 * hopper.max_radius_m();
   auto gone = [&](uint32_t i) {
     const Bodies& b = sim.bodies();
