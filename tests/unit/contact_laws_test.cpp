@@ -209,6 +209,12 @@ TEST(Mindlin, TotalForceLimitKeepsTheSpringOnTheCappedForce) {
   const Vec3 fb = MindlinTangential::force_total_capped(b, n, vt, vt, dt, k, c, 10.0);
   EXPECT_EQ(fa, fb);
   EXPECT_NEAR(fa.x(), -k * vt.x() * dt - c * vt.x(), 1e-15);
+  // And the spring is left as it was, to the bit: recomputing it from the force,
+  // -(-k s)/k, is not s for about one stiffness and length in nine (these two).
+  const double k_odd = 5281.502226267128;
+  Vec3 held(4.383001139166161e-07, 0, 0);
+  MindlinTangential::force_total_capped(held, n, Vec3::Zero(), Vec3::Zero(), dt, k_odd, 0.0, 10.0);
+  EXPECT_EQ(held.x(), 4.383001139166161e-07);
 }
 
 TEST(Rolling, CdtTorqueNeverReversesRollingInOneStep) {

@@ -75,13 +75,13 @@ const LammpsImpact kLammps[] = {
 
 TEST(LammpsPeer, TwoGrainImpactsMatchLammps) {
   // Measured: e_n within 2e-4 (LAMMPS prints four digits), e_t within 7e-4,
-  // spin within 0.03 rad/s. The tolerances are a few times that; each setting
-  // left at snowpile's default misses by far more (next test).
+  // spin within 0.05 rad/s. The tolerances are two to three times that; each
+  // setting left at snowpile's default misses by far more (next test).
   for (const auto& ref : kLammps) {
     const auto o = run_matched(ref);
     const std::string at = "vn " + std::to_string(ref.normal_speed_m_s) + " vt " +
                            std::to_string(ref.tangential_speed_m_s) + " steps " + std::to_string(ref.steps);
-    EXPECT_NEAR(o.normal_restitution, ref.normal_restitution, 1e-3) << at;
+    EXPECT_NEAR(o.normal_restitution, ref.normal_restitution, 5e-4) << at;
     EXPECT_NEAR(o.tangential_restitution, ref.tangential_restitution, 2e-3) << at;
     EXPECT_NEAR(o.rebound_angular_speed_rad_s, ref.spin_rad_s, 0.1) << at;
   }

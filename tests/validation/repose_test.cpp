@@ -91,17 +91,18 @@ TEST(Repose, GrainsThatMissThePlatformGoBeforeTheFloor) {
   // A 1 mm platform under the 6 mm hopper, 5 mm below it: most grains miss.
   // Those below the platform top, falling, farther out than its edge plus a
   // grain diameter can never land, and go at the next removal pass; the floor
-  // (7 mm below the top) is first reached only after sqrt(2 g^-1 12 mm) = 49 ms.
+  // (7 mm below the top) is first reached only after sqrt(2 g^-1 12 mm) = 49 ms,
+  // so by 45 ms the floor rule alone has removed nothing.
   const auto r = run_small({{"repose.platform_diameter_m", "0.001"},
                             {"repose.fall_height_m", "0.005"},
                             {"repose.drag", "false"},
                             {"repose.stop.max_time_s", "0.045"}});
-  const double first_below_top_s = std::sqrt(2.0 * 0.005 / 9.81);  // 32 ms
-  EXPECT_LT(first_below_top_s, 0.045);
-  // Created by 32 ms: 6000/s; the hopper's outer ring (beyond 0.9 mm of the
-  // axis, nearly all of a 6 mm square) misses.
-  EXPECT_GT(r.stats().particles_deleted(), 0.8 * 6000.0 * (0.045 - first_below_top_s));
-  EXPECT_LE(r.stats().particles_deleted(), r.stats().particles_created());
+  // A grain falls from rest to the top in sqrt(2 g^-1 5 mm) = 32 ms, so only the
+  // grains created in the first 13 ms (6000/s: 78) can be below it by 45 ms; all
+  // but those over the platform (a 1 mm disc in a 6 mm square) have missed.
+  const double created_early = 6000.0 * (0.045 - std::sqrt(2.0 * 0.005 / 9.81));
+  EXPECT_GT(r.stats().particles_deleted(), 0.8 * created_early);  // measured 74
+  EXPECT_LE(r.stats().particles_deleted(), std::ceil(created_early));  // nothing still above the top goes
 }
 
 TEST(Repose, CohesionlessPileLandsInThePlausibleRange) {

@@ -48,13 +48,9 @@ struct MindlinTangential {
   static Vec3 force_total_capped(Vec3& spring_m, const Vec3& normal, const Vec3& slip_t, const Vec3& v_t,
                                  double dt_s, double stiffness_n_m, double damping_n_s_m, double cap_n) {
     advance_spring(spring_m, normal, slip_t, dt_s);
-    Vec3 f = -stiffness_n_m * spring_m - damping_n_s_m * v_t;
-    const double f_len2 = f.squaredNorm();
-    if (f_len2 > cap_n * cap_n) {
-      f *= cap_n / std::sqrt(f_len2);
-      if (stiffness_n_m > 0.0) spring_m = -(f + damping_n_s_m * v_t) / stiffness_n_m;
-    }
-    return f;
+    const auto slid = luding_slider(-stiffness_n_m * spring_m, damping_n_s_m * v_t, cap_n);
+    if (slid.slid && stiffness_n_m > 0.0) spring_m = -slid.elastic / stiffness_n_m;
+    return slid.total;
   }
 
  private:

@@ -58,13 +58,9 @@ struct RollingSds {
                      double stiffness_n_m_rad, double damping_n_m_s, double max_moment_n_m) {
     turn_into_tangent_plane(spring_moment_n_m, normal);
     spring_moment_n_m -= stiffness_n_m_rad * omega_roll * dt_s;
-    Vec3 m = spring_moment_n_m - damping_n_m_s * omega_roll;
-    const double len2 = m.squaredNorm();
-    if (len2 > max_moment_n_m * max_moment_n_m) {
-      m *= max_moment_n_m / std::sqrt(len2);
-      spring_moment_n_m = m + damping_n_m_s * omega_roll;
-    }
-    return m;
+    const auto slid = luding_slider(spring_moment_n_m, damping_n_m_s * omega_roll, max_moment_n_m);
+    if (slid.slid) spring_moment_n_m = slid.elastic;
+    return slid.total;
   }
 };
 
