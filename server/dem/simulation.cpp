@@ -83,6 +83,7 @@ uint32_t Simulation::push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Qua
     spheres_.radius.push_back(m.radius_m);
     spheres_.body.push_back(b);
     spheres_.material.push_back(material);
+    may_touch_wall_.push_back(1);
   }
   // A body added during the run brings its energy in (the energy health check).
   if (forces_ready_ && motion == Motion::kDynamic) energy_reference_j_ += body_energy_j(b);
@@ -117,6 +118,7 @@ uint32_t Simulation::add_clump(const Vec3& pos_m, const Quat& orientation, const
 
 size_t Simulation::add_wall(const Wall& wall) {
   walls_.push_back(wall);
+  std::fill(may_touch_wall_.begin(), may_touch_wall_.end(), 1);
   return walls_.size() - 1;
 }
 
@@ -159,6 +161,21 @@ void Simulation::update_sphere_positions() {
 void Simulation::ensure_wall_states() {
   const size_t need = spheres_.size() * walls_.size();
   if (wall_states_.size() < need) wall_states_.resize(need);
+}
+
+void Simulation::rebuild_neighbors() {
+  neighbors_.rebuild(spheres_);
+  ensure_wall_states();
+  const size_t ns = spheres_.size();
+  const size_t nw = walls_.size();
+  const double skin = neighbors_.skin_m();
+  may_touch_wall_.assign(ns, 0);
+  for (size_t i = 0; i < ns; ++i) {
+    for (size_t w = 0; w < nw && !may_touch_wall_[i]; ++w) {
+      may_touch_wall_[i] = wall_states_[i * nw + w].active ||
+                           wall_proximity(walls_[w], spheres_.pos[i]).distance_m < spheres_.radius[i] + skin;
+    }
+  }
 }
 
 double Simulation::kinetic_energy_j() const {
@@ -306,7 +323,7 @@ void Simulation::compute_forces() {
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
         torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
       }
-      if (bodies_.motion[bi] == Motion::kFrozen) continue;
+      if (bodies_.motion[bi] == Motion::kFrozen || !may_touch_wall_[i]) continue;
       for (size_t w = 0; w < nw; ++w) {
         auto& state = wall_states_[i * nw + w];
         const WallProximity prox = wall_proximity(walls_[w], pi);
@@ -450,6 +467,7 @@ void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
   Bodies kept_bodies;
   Spheres kept_spheres;
   std::vector<contact::ContactState> kept_wall_states;
+  std::vector<uint8_t> kept_may_touch_wall;
   const size_t nw = walls_.size();
   ensure_wall_states();
   for (size_t b = 0; b < nb; ++b) {
@@ -482,6 +500,7 @@ void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
       kept_spheres.radius.push_back(spheres_.radius[s]);
       kept_spheres.body.push_back(nbi);
       kept_spheres.material.push_back(spheres_.material[s]);
+      kept_may_touch_wall.push_back(may_touch_wall_[s]);
       for (size_t w = 0; w < nw; ++w) kept_wall_states.push_back(wall_states_[s * nw + w]);
     }
   }
@@ -489,6 +508,7 @@ void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
   bodies_ = std::move(kept_bodies);
   spheres_ = std::move(kept_spheres);
   wall_states_ = std::move(kept_wall_states);
+  may_touch_wall_ = std::move(kept_may_touch_wall);
 }
 
 uint32_t Simulation::deepest_overlap_body() const {
@@ -569,7 +589,7 @@ void Simulation::step() {
   }
   if (!forces_ready_) {
     update_sphere_positions();
-    neighbors_.rebuild(spheres_);
+    rebuild_neighbors();
     compute_forces();
     forces_ready_ = true;
     energy_reference_j_ = mechanical_energy_j();
@@ -601,7 +621,7 @@ void Simulation::step() {
   ++steps_since_rebuild_;
   if (neighbors_.needs_rebuild(spheres_, nb >= kParallelBodies ? threads : 1)) {
     adapt_skin();
-    neighbors_.rebuild(spheres_);
+    rebuild_neighbors();
     steps_since_rebuild_ = 0;
   }
   compute_forces();
@@ -651,6 +671,7 @@ void Simulation::load_state(StateReader& in) {
   }
   state_fields(*this, in);
   neighbors_.load_state(in);
+  may_touch_wall_.assign(spheres_.size(), 1);
   // The inverses are derived, not stored: the same divisions give the same bits.
   bodies_.inv_mass.resize(bodies_.mass.size());
   bodies_.inv_inertia.resize(bodies_.inertia.size());

@@ -152,6 +152,9 @@ class Simulation {
   void compute_forces();
   void check_energy();
   void ensure_wall_states();
+  /// Rebuilds the neighbor list and, with it, which spheres can reach a wall
+  /// before the next rebuild.
+  void rebuild_neighbors();
   uint32_t deepest_overlap_body() const;
   /// The checkpointed fields, in one list for saving (const Self, StateWriter)
   /// and loading (Self, StateReader).
@@ -171,6 +174,11 @@ class Simulation {
   std::vector<Wall> walls_;
   VerletList neighbors_;
   std::vector<contact::ContactState> wall_states_;  // sphere-major, walls_.size() per sphere
+  /// Per sphere: 0 when no wall is within its radius plus the skin at the last
+  /// rebuild and it holds no wall contact, so none can start before the next one
+  /// (a wall's distance changes no faster than the sphere moves, at most half the
+  /// skin). 1 when unknown (added since, or restored from a checkpoint).
+  std::vector<uint8_t> may_touch_wall_;
   std::vector<Vec3> vel_est_, omega_est_;
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;  // zero between force passes
   std::vector<std::pair<uint32_t, uint32_t>> thread_touched_;      // bodies each thread wrote, [lo, hi]

@@ -152,3 +152,41 @@ TEST(HardCases, StrongAdhesionAtHighSpeedStaysHealthy) {
   EXPECT_GT(o.normal_restitution, 0.0);
   EXPECT_LT(o.normal_restitution, 0.548);  // adhesion takes energy on top of damping
 }
+
+TEST(WallImpact, SphereFromManySkinsAwayHitsEachWallShapeWithItsRestitution) {
+  // Wall contacts are only looked for on spheres that were within their radius
+  // plus the skin of a wall at the last neighbor rebuild. A sphere that starts five
+  // radii off (several skins) must still meet each shape and leave it at e = 0.6,
+  // as one started at the wall does (HertzImpact.DampedRestitutionIsTheInput).
+  const double r = 300e-6, speed = 0.767, gap = 5.0 * r, platform_r = 5e-3;
+  struct Case {
+    const char* name;
+    Wall wall;
+    Vec3 start, direction;
+  };
+  const std::vector<Case> cases = {
+      {"plane", Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 1}, Vec3(0, 0, r + gap), -Vec3::UnitZ()},
+      {"disc", Wall{DiscWall{Vec3::Zero(), Vec3::UnitZ(), platform_r}, 1}, Vec3(1e-3, 0, r + gap), -Vec3::UnitZ()},
+      {"cylinder side", Wall{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), platform_r, -5e-3, 0.0}, 1},
+       Vec3(platform_r + r + gap, 0, -2.5e-3), -Vec3::UnitX()},
+  };
+  for (const auto& c : cases) {
+    SimulationConfig config;
+    config.gravity_m_s2 = Vec3::Zero();
+    config.contact.adhesion = contact::AdhesionKind::kNone;
+    config.contact.restitution = contact::RestitutionKind::kConstant;
+    config.contact.rolling = contact::RollingKind::kNone;
+    config.threads = 1;
+    config.time_step_s = 0.05 * rayleigh_time_step_s(r, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
+    InteractionTable table({kIce, kAsa});
+    table.set(0, 1, {0.0, 0.1, 0.0, 0.6});
+    Simulation sim(config, table);
+    sim.add_wall(c.wall);
+    sim.add_sphere(c.start, speed * c.direction, r, 0);
+    const double flight_s = 2.0 * gap / speed;
+    while (sim.time_s() < flight_s) sim.step();
+    const double v_normal = -sim.bodies().vel[0].dot(c.direction);
+    EXPECT_GT(sim.stats().neighbor_builds, 3u) << c.name;  // the sphere outran the skin
+    EXPECT_NEAR(v_normal / speed, 0.6, 0.006) << c.name;
+  }
+}
