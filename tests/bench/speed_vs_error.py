@@ -7,9 +7,11 @@ bulk density against the seed-to-seed spread.
     tests/bench/speed_vs_error.py STUDY [--jobs 2] [--out docs/speed-vs-error-STUDY.md]
 
 Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
-without the rolling rescale) and `shortcuts` (the quick preset: freezing, drag,
-step fraction). Each run is one line of JSON in the --cache file, so a study can
-be stopped and resumed."""
+without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
+step fraction) and `fidelity` (what `quick` costs in angle against full
+stiffness on its own scene, and against the thesis scene at its own stiffness).
+Each run is one line of JSON in the --cache file, so a study can be stopped and
+resumed."""
 import argparse
 import concurrent.futures
 import json
@@ -24,9 +26,10 @@ CLI = os.path.join(os.environ.get("SNOWPILE_BUILD_DIR", os.path.join(ROOT, "buil
 
 SMALL = ["--spec", os.path.join(ROOT, "tests", "bench", "small_pile.json")]
 QUICK = ["--preset", "quick"]
+THESIS = ["--preset", "thesis"]
 
 STUDIES = {
-    # name: (base args, reference (label, sets), reference seeds, [(label, sets, seeds)])
+    # name: (base args, reference (label, sets), reference seeds, [(label, sets, seeds[, base args])])
     "stiffness": (SMALL, ("E/1000", []), [7, 8, 9], [
         ("E/1000 + rolling rescale", ["repose.numerics.rescale_rolling_friction=true"], [7, 8]),
         ("E/1000 + rolling and sliding rescale", ["repose.numerics.rescale_rolling_friction=true",
@@ -54,6 +57,23 @@ STUDIES = {
                                                 "repose.numerics.min_steps_per_contact=5"], [1, 2]),
         ("step 0.4 + freezing + drag off", ["repose.numerics.time_step_fraction=0.4", "repose.drag=false",
                                             "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+    ]),
+    # quick differs from thesis in stiffness (E/1000) and in scene (10 mm platform,
+    # 20 mm fall, 8,000 grains/s against 25 mm, 30 mm, 50,000/s). The thesis scene at
+    # full E is hours a seed (docs/performance.md), so each difference is measured
+    # alone: full E on quick's scene, and thesis's scene at quick's stiffness (with
+    # quick's overlap limit, which E/1000 needs).
+    "fidelity": (QUICK, ("quick scene, full E", ["repose.numerics.youngs_modulus_scale=1"]), [1, 2, 3], [
+        ("quick scene, E/10", ["repose.numerics.youngs_modulus_scale=0.1"], [1, 2]),
+        ("quick scene, E/100", ["repose.numerics.youngs_modulus_scale=0.01"], [1, 2]),
+        ("quick (E/1000)", [], [1, 2, 3]),
+        # The shortcuts that keep the stiffness, together (the fastest inside the
+        # spread on the E/1000 scene, `shortcuts` study).
+        ("full E, step 0.4 Rayleigh + drag off", ["repose.numerics.youngs_modulus_scale=1",
+                                                 "repose.numerics.time_step_fraction=0.4", "repose.drag=false",
+                                                 "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+        ("thesis scene, E/1000", ["repose.numerics.youngs_modulus_scale=0.001",
+                                  "repose.numerics.max_overlap_ratio=0.1"], [1, 2], THESIS),
     ]),
 }
 
@@ -93,10 +113,12 @@ def main():
                 row = json.loads(line)
                 if "error" not in row:
                     done[(row["label"], row["seed"])] = row
-    plan = [(ref_label, ref_sets, s) for s in ref_seeds] + [(l, sets, s) for l, sets, seeds in variants for s in seeds]
+    # (label, sets, seed, base args); the reference's runs first, as the longest.
+    plan = [(ref_label, ref_sets, s, base) for s in ref_seeds] + \
+        [(v[0], v[1], s, v[3] if len(v) > 3 else base) for v in variants for s in v[2]]
     todo = [x for x in plan if (x[0], x[2]) not in done]
     with concurrent.futures.ThreadPoolExecutor(a.jobs) as pool:
-        futures = {pool.submit(run, base, sets, seed, 1): (label, seed) for label, sets, seed in todo}
+        futures = {pool.submit(run, b, sets, seed, 1): (label, seed) for label, sets, seed, b in todo}
         for fut in concurrent.futures.as_completed(futures):
             label, seed = futures[fut]
             row = {"label": label, "seed": seed, **fut.result()}
@@ -106,7 +128,7 @@ def main():
             print(json.dumps(row), flush=True)
 
     def rows(label):
-        return [done[(l, s)] for l, _, s in plan if l == label and "error" not in done[(l, s)]]
+        return [done[(l, s)] for l, _, s, _ in plan if l == label and "error" not in done[(l, s)]]
 
     ref = rows(ref_label)
     mean = lambda xs: statistics.fmean(xs)
@@ -119,7 +141,7 @@ def main():
     for label in [ref_label] + [v[0] for v in variants]:
         rs = rows(label)
         if not rs:
-            lines.append(f"| {label} | – | failed: {done[(label, [s for l, _, s in plan if l == label][0])].get('error', '')[:120]} | | | | | | |")
+            lines.append(f"| {label} | – | failed: {done[(label, [s for l, _, s, _ in plan if l == label][0])].get('error', '')[:120]} | | | | | | |")
             continue
         w, ang = mean([cost(r) for r in rs]), [r["angle"] for r in rs]
         m, d = mean([r["mass"] for r in rs]), mean([r["density"] for r in rs])
