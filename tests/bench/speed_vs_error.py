@@ -72,6 +72,14 @@ STUDIES = {
         ("full E, step 0.4 Rayleigh + drag off", ["repose.numerics.youngs_modulus_scale=1",
                                                  "repose.numerics.time_step_fraction=0.4", "repose.drag=false",
                                                  "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+        # Eq. 3.4 scales Γ, and the pull-off force 1.5πΓR* with it, by s^(2/5). These
+        # give Γ s^(-2/5) so that the scaled Γ, and the pull-off force, stay at full E's.
+        ("quick scene, E/10, pull-off kept", ["repose.numerics.youngs_modulus_scale=0.1",
+                                             "repose.interactions[0].work_of_adhesion_j_m2=0.547591",
+                                             "repose.interactions[1].work_of_adhesion_j_m2=0.293891"], [1, 2]),
+        ("quick scene, E/100, pull-off kept", ["repose.numerics.youngs_modulus_scale=0.01",
+                                              "repose.interactions[0].work_of_adhesion_j_m2=1.375487",
+                                              "repose.interactions[1].work_of_adhesion_j_m2=0.738220"], [1, 2]),
         ("thesis scene, E/1000", ["repose.numerics.youngs_modulus_scale=0.001",
                                   "repose.numerics.max_overlap_ratio=0.1"], [1, 2], THESIS),
     ]),
