@@ -27,6 +27,17 @@ CLI = os.path.join(os.environ.get("SNOWPILE_BUILD_DIR", os.path.join(ROOT, "buil
 SMALL = ["--spec", os.path.join(ROOT, "tests", "bench", "small_pile.json")]
 QUICK = ["--preset", "quick"]
 THESIS = ["--preset", "thesis"]
+# Table 4.1's works of adhesion, the presets' ice-ice and ice-ASA defaults (J/m^2).
+GAMMA_ICE_ICE, GAMMA_ICE_ASA = 0.218, 0.117
+
+
+def pulloff_kept(scale):
+    """Sets for E scaled by `scale` with Γ entered as Γ scale^(-2/5): eq. 3.4 then
+    scales it back to full E's Γ, and with it the pull-off force 1.5πΓR*."""
+    return [f"repose.numerics.youngs_modulus_scale={scale}",
+            f"repose.interactions[0].work_of_adhesion_j_m2={GAMMA_ICE_ICE * scale ** -0.4:.6f}",
+            f"repose.interactions[1].work_of_adhesion_j_m2={GAMMA_ICE_ASA * scale ** -0.4:.6f}"]
+
 
 STUDIES = {
     # name: (base args, reference (label, sets), reference seeds, [(label, sets, seeds[, base args])])
@@ -72,14 +83,9 @@ STUDIES = {
         ("full E, step 0.4 Rayleigh + drag off", ["repose.numerics.youngs_modulus_scale=1",
                                                  "repose.numerics.time_step_fraction=0.4", "repose.drag=false",
                                                  "repose.numerics.min_steps_per_contact=5"], [1, 2]),
-        # Eq. 3.4 scales Γ, and the pull-off force 1.5πΓR* with it, by s^(2/5). These
-        # give Γ s^(-2/5) so that the scaled Γ, and the pull-off force, stay at full E's.
-        ("quick scene, E/10, pull-off kept", ["repose.numerics.youngs_modulus_scale=0.1",
-                                             "repose.interactions[0].work_of_adhesion_j_m2=0.547591",
-                                             "repose.interactions[1].work_of_adhesion_j_m2=0.293891"], [1, 2]),
-        ("quick scene, E/100, pull-off kept", ["repose.numerics.youngs_modulus_scale=0.01",
-                                              "repose.interactions[0].work_of_adhesion_j_m2=1.375487",
-                                              "repose.interactions[1].work_of_adhesion_j_m2=0.738220"], [1, 2]),
+        # Eq. 3.4 scales Γ, and the pull-off force with it, by s^(2/5): these keep both.
+        ("quick scene, E/10, pull-off kept", pulloff_kept(0.1), [1, 2]),
+        ("quick scene, E/100, pull-off kept", pulloff_kept(0.01), [1, 2]),
         ("thesis scene, E/1000", ["repose.numerics.youngs_modulus_scale=0.001",
                                   "repose.numerics.max_overlap_ratio=0.1"], [1, 2], THESIS),
     ]),
@@ -135,8 +141,11 @@ def main():
                 f.write(json.dumps(row) + "\n")
             print(json.dumps(row), flush=True)
 
+    def seeds(label):
+        return [s for l, _, s, _ in plan if l == label]
+
     def rows(label):
-        return [done[(l, s)] for l, _, s, _ in plan if l == label and "error" not in done[(l, s)]]
+        return [done[(label, s)] for s in seeds(label) if "error" not in done[(label, s)]]
 
     ref = rows(ref_label)
     mean = lambda xs: statistics.fmean(xs)
@@ -149,7 +158,7 @@ def main():
     for label in [ref_label] + [v[0] for v in variants]:
         rs = rows(label)
         if not rs:
-            lines.append(f"| {label} | – | failed: {done[(label, [s for l, _, s, _ in plan if l == label][0])].get('error', '')[:120]} | | | | | | |")
+            lines.append(f"| {label} | – | failed: {done[(label, seeds(label)[0])].get('error', '')[:120]} | | | | | | |")
             continue
         w, ang = mean([cost(r) for r in rs]), [r["angle"] for r in rs]
         m, d = mean([r["mass"] for r in rs]), mean([r["density"] for r in rs])

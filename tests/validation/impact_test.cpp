@@ -186,7 +186,9 @@ TEST(WallImpact, SphereFromManySkinsAwayHitsEachWallShapeWithItsRestitution) {
     const double flight_s = 2.0 * gap / speed;
     while (sim.time_s() < flight_s) sim.step();
     const double v_normal = -sim.bodies().vel[0].dot(c.direction);
-    EXPECT_GT(sim.stats().neighbor_builds, 3u) << c.name;  // the sphere outran the skin
-    EXPECT_NEAR(v_normal / speed, 0.6, 0.006) << c.name;
+    EXPECT_GT(sim.stats().neighbor_builds, 3u) << c.name;  // the sphere outran the skin (measured: 78 builds)
+    // Measured within 1.5e-5 of e for each shape; a missed contact would pass
+    // through or overlap far beyond the limit.
+    EXPECT_NEAR(v_normal / speed, 0.6, 1e-3) << c.name;
   }
 }
