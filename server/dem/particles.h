@@ -28,7 +28,7 @@ struct Bodies {
   std::vector<Motion> motion;
   std::vector<uint32_t> first_sphere, sphere_count;
   std::vector<uint32_t> type;  // particle type index (for output and metrics)
-  std::vector<uint64_t> id;    // unique and increasing in creation order; order survives removals
+  std::vector<uint64_t> id;    // unique, increasing with creation; the bodies' order may differ (reordering)
 
   size_t size() const { return pos.size(); }
   bool is_clump(size_t b) const { return sphere_count[b] > 1; }

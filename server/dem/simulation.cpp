@@ -462,7 +462,62 @@ size_t Simulation::frozen_count() const {
 }
 
 void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
+  std::vector<uint32_t> kept;
+  kept.reserve(bodies_.size());
+  for (size_t b = 0; b < bodies_.size(); ++b) {
+    if (!flags[b]) {
+      kept.push_back(static_cast<uint32_t>(b));
+    } else if (forces_ready_ && bodies_.motion[b] == Motion::kDynamic) {
+      energy_reference_j_ -= body_energy_j(b);
+    }
+  }
+  keep_bodies_in_order(kept);
+}
+
+namespace {
+
+// Spreads the low 21 bits of x to every third bit (a Morton code's one axis).
+uint64_t spread_bits_3(uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
+}  // namespace
+
+void Simulation::sort_bodies_along_curve() {
   const size_t nb = bodies_.size();
+  if (nb < 2) return;
+  Vec3 lo = bodies_.pos[0], hi = bodies_.pos[0];
+  double r_max = 0.0;
+  for (size_t b = 0; b < nb; ++b) {
+    lo = lo.cwiseMin(bodies_.pos[b]);
+    hi = hi.cwiseMax(bodies_.pos[b]);
+  }
+  for (double r : spheres_.radius) r_max = std::max(r_max, r);
+  // Cells of the neighbor search's size: bodies in one cell share their
+  // neighbours, and a Morton (Z-order) walk over the cells keeps most
+  // neighbouring cells near each other too. 2^21 cells an axis covers any box.
+  const double cell = std::max({2.0 * r_max + neighbors_.skin_m(), (hi - lo).maxCoeff() / 2097151.0, 1e-300});
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(nb);
+  for (size_t b = 0; b < nb; ++b) {
+    const Vec3 c = (bodies_.pos[b] - lo) / cell;
+    keyed[b] = {spread_bits_3(static_cast<uint64_t>(c.x())) | spread_bits_3(static_cast<uint64_t>(c.y())) << 1 |
+                    spread_bits_3(static_cast<uint64_t>(c.z())) << 2,
+                static_cast<uint32_t>(b)};
+  }
+  // Ties keep their present order, so the result depends on the state alone.
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<uint32_t> order(nb);
+  for (size_t k = 0; k < nb; ++k) order[k] = keyed[k].second;
+  keep_bodies_in_order(order);
+}
+
+void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
   std::vector<uint32_t> new_sphere(spheres_.size(), UINT32_MAX);
   Bodies kept_bodies;
   Spheres kept_spheres;
@@ -470,11 +525,7 @@ void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
   std::vector<uint8_t> kept_may_touch_wall;
   const size_t nw = walls_.size();
   ensure_wall_states();
-  for (size_t b = 0; b < nb; ++b) {
-    if (flags[b]) {
-      if (forces_ready_ && bodies_.motion[b] == Motion::kDynamic) energy_reference_j_ -= body_energy_j(b);
-      continue;
-    }
+  for (const uint32_t b : order) {
     const uint32_t nbi = static_cast<uint32_t>(kept_bodies.pos.size());
     kept_bodies.pos.push_back(bodies_.pos[b]);
     kept_bodies.vel.push_back(bodies_.vel[b]);
@@ -587,8 +638,10 @@ void Simulation::step() {
     neighbors_.set_skin(config_.neighbor_skin_m > 0.0 ? config_.neighbor_skin_m
                                                       : 0.4 * (r_min < kInf ? r_min : 1e-3));
   }
+  const uint32_t reorder_every = config_.reorder_interval_builds;
   if (!forces_ready_) {
     update_sphere_positions();
+    if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
     rebuild_neighbors();
     compute_forces();
     forces_ready_ = true;
@@ -621,6 +674,7 @@ void Simulation::step() {
   ++steps_since_rebuild_;
   if (neighbors_.needs_rebuild(spheres_, nb >= kParallelBodies ? threads : 1)) {
     adapt_skin();
+    if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
     rebuild_neighbors();
     steps_since_rebuild_ = 0;
   }

@@ -40,6 +40,13 @@ struct SimulationConfig {
   double neighbor_skin_m = 0.0;
   /// Threads of the force loop; 0 leaves OpenMP's default.
   int threads = 0;
+  /// Every this many neighbor-list builds (and at the first), the bodies are
+  /// renumbered along a space-filling curve so that neighbours sit near each
+  /// other in memory: a poured pile's grains arrive in random places, and a
+  /// 10^5 bed in random order runs 5x slower than in lattice order
+  /// (docs/performance.md). Body indices change then; ids do not. The forces on a
+  /// body add up in another order, so results differ in the last bits. 0: never.
+  uint32_t reorder_interval_builds = 0;
 };
 
 enum class FaultKind { kNonFinite, kExcessiveOverlap, kEnergyGrowth };
@@ -161,6 +168,11 @@ class Simulation {
   template <class Self, class Archive>
   static void state_fields(Self& self, Archive& archive);
   void remove_flagged(const std::vector<uint8_t>& flags);
+  /// Keeps the bodies `order` names (old indices), in that order, with their
+  /// spheres, wall contacts and neighbor-list history; the others are dropped.
+  void keep_bodies_in_order(const std::vector<uint32_t>& order);
+  /// Orders the bodies by the Morton code of their neighbor-search cell.
+  void sort_bodies_along_curve();
   uint32_t push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Quat& orientation, const Vec3& inertia,
                      double mass_kg, double volume_radius_m, Motion motion,
                      const std::vector<MemberSphere>& members_body_frame, uint16_t material, uint32_t type);

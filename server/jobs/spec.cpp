@@ -126,6 +126,7 @@ void default_numerics(v1::Numerics& n) {
   if (!n.has_rescale_sliding_friction()) n.set_rescale_sliding_friction(false);
   if (!n.has_adaptive_time_step_fraction()) n.set_adaptive_time_step_fraction(0.0);
   if (!n.has_adaptive_coordination()) n.set_adaptive_coordination(4.0);
+  if (!n.has_reorder_interval_builds()) n.set_reorder_interval_builds(20);
 }
 
 void check_material(const std::string& path, const v1::Material& m) {
@@ -152,6 +153,7 @@ void check_numerics(const std::string& path, const v1::Numerics& n) {
   check(path + ".threads", n.threads(), kThreads);
   check(path + ".adaptive_time_step_fraction", n.adaptive_time_step_fraction(), {0.0, 1.0, false, false, "of the Rayleigh step"});
   check(path + ".adaptive_coordination", n.adaptive_coordination(), {0.0, 12.0, true, false, "contacts per particle"});
+  check(path + ".reorder_interval_builds", n.reorder_interval_builds(), {0.0, 1e6, false, false, "neighbor-list builds (0: never)"});
   if (n.adaptive_time_step_fraction() > 0.0 && n.adaptive_time_step_fraction() < n.time_step_fraction()) {
     throw SpecError(path + ".adaptive_time_step_fraction",
                     path + ".adaptive_time_step_fraction = " + fmt(n.adaptive_time_step_fraction()) +
@@ -714,6 +716,7 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
                                            {{0.5 * m_min, 0.5 * r_min, e_pp}, {m_min, r_min, e_pw}});
   if (plan_out) *plan_out = plan;
   c.sim = base_sim_config(t.contact(), t.numerics(), plan.time_step_s);
+  c.sim.reorder_interval_builds = t.numerics().reorder_interval_builds();
   c.sim.drag_enabled = t.drag();
   c.large_time_step_s = plan.large_time_step_s;
   c.adaptive_coordination = t.numerics().adaptive_coordination();

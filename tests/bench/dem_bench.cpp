@@ -3,7 +3,10 @@
 // Counters: particle_steps_per_s (what the issue compares), contacts per particle.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <vector>
 
 #include "server/dem/scenes/repose.h"
 #include "server/dem/simulation.h"
@@ -21,13 +24,17 @@ constexpr double kScale = 1e-3;  // E/1000 with eq. 3.4, as the quick preset
 
 // A settled bed: spheres on a face-centred cubic lattice, each touching its
 // twelve neighbours, in a box under gravity and JKR adhesion (which holds it).
-Simulation settled_bed(size_t count, int threads) {
+// `shuffled`: created in random order, as a poured pile's grains are (each lands
+// far in memory from its neighbours), instead of the lattice's own order;
+// `reorder_interval_builds` as SimulationConfig's (0: bodies stay in that order).
+Simulation settled_bed(size_t count, int threads, bool shuffled = false, uint32_t reorder_interval_builds = 0) {
   MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
   SimulationConfig c;
   c.time_step_s = 0.2 * rayleigh_time_step_s(kRadiusM, 920.0, ice.youngs_modulus_pa, 0.31);
   c.contact.restitution = contact::RestitutionKind::kHiga;
   c.threads = threads;
   c.max_overlap_ratio = 0.2;
+  c.reorder_interval_builds = reorder_interval_builds;
   InteractionTable table({ice});
   table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 1.0});
   Simulation sim(c, table);
@@ -41,19 +48,19 @@ Simulation settled_bed(size_t count, int threads) {
   sim.add_wall(Wall{PlaneWall{Vec3(0, -half, 0), Vec3::UnitY()}, 0});
   sim.add_wall(Wall{PlaneWall{Vec3(0, half, 0), -Vec3::UnitY()}, 0});
   const Vec3 basis[4] = {Vec3(0, 0, 0), Vec3(0.5, 0.5, 0), Vec3(0.5, 0, 0.5), Vec3(0, 0.5, 0.5)};
-  size_t added = 0;
-  for (int z = 0; added < count; ++z) {
-    for (int x = 0; x < cells && added < count; ++x) {
-      for (int y = 0; y < cells && added < count; ++y) {
+  std::vector<Vec3> sites;
+  for (int z = 0; sites.size() < count; ++z) {
+    for (int x = 0; x < cells && sites.size() < count; ++x) {
+      for (int y = 0; y < cells && sites.size() < count; ++y) {
         for (const auto& b : basis) {
-          if (added == count) break;
-          const Vec3 p = (Vec3(x, y, z) + b) * a - Vec3(0.5 * cells * a - 0.25 * a, 0.5 * cells * a - 0.25 * a, 0);
-          sim.add_sphere(p, Vec3::Zero(), kRadiusM, 0);
-          ++added;
+          if (sites.size() == count) break;
+          sites.push_back((Vec3(x, y, z) + b) * a - Vec3(0.5 * cells * a - 0.25 * a, 0.5 * cells * a - 0.25 * a, 0));
         }
       }
     }
   }
+  if (shuffled) std::shuffle(sites.begin(), sites.end(), std::mt19937_64(7));
+  for (const Vec3& p : sites) sim.add_sphere(p, Vec3::Zero(), kRadiusM, 0);
   for (int i = 0; i < 200; ++i) sim.step();  // contacts formed, first rebuilds done
   return sim;
 }
@@ -61,7 +68,7 @@ Simulation settled_bed(size_t count, int threads) {
 void BM_SettledBed(benchmark::State& state) {
   const auto count = static_cast<size_t>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
-  Simulation sim = settled_bed(count, threads);
+  Simulation sim = settled_bed(count, threads, state.range(2) != 0, static_cast<uint32_t>(state.range(3)));
   const uint64_t steps0 = sim.stats().particle_steps;
   for (auto _ : state) sim.step();
   const double particle_steps = static_cast<double>(sim.stats().particle_steps - steps0);
@@ -69,12 +76,18 @@ void BM_SettledBed(benchmark::State& state) {
   state.counters["contacts_per_particle"] = 2.0 * sim.stats().active_contacts / static_cast<double>(count);
 }
 BENCHMARK(BM_SettledBed)
-    ->ArgNames({"particles", "threads"})
-    ->Args({1000, 1})
-    ->Args({10000, 1})
-    ->Args({100000, 1})
-    ->Args({100000, 2})
-    ->Args({10000, 2})
+    ->ArgNames({"particles", "threads", "shuffled", "reorder"})
+    ->Args({1000, 1, 0, 0})
+    ->Args({10000, 1, 0, 0})
+    ->Args({100000, 1, 0, 0})
+    ->Args({100000, 2, 0, 0})
+    ->Args({10000, 2, 0, 0})
+    ->Args({10000, 1, 1, 0})
+    ->Args({100000, 1, 1, 0})
+    ->Args({100000, 2, 1, 0})
+    ->Args({100000, 1, 0, 20})
+    ->Args({100000, 1, 1, 20})
+    ->Args({100000, 2, 1, 20})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
 

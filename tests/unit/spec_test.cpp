@@ -121,6 +121,16 @@ TEST(Spec, AdaptiveStepIsCheckedLikeTheStepAndRescaleScalesRolling) {
   EXPECT_NEAR(both.particle_wall.sliding_friction / plain.particle_wall.sliding_friction, std::pow(1e-3, -0.4), 1e-9);
 }
 
+TEST(Spec, ReorderIntervalDefaultsToTwentyBuildsAndReachesTheRepose) {
+  auto spec = jobs::parse_spec_json(jobs::presets().at("quick"));
+  EXPECT_EQ(jobs::to_repose_scene(jobs::canonicalize(spec), nullptr, "").sim.reorder_interval_builds, 20u);
+  ASSERT_EQ(jobs::set_field(spec, "repose.numerics.reorder_interval_builds", "0"), "");
+  EXPECT_EQ(jobs::to_repose_scene(jobs::canonicalize(spec), nullptr, "").sim.reorder_interval_builds, 0u);
+  const auto r = refusal_field(jobs::presets().at("quick"), {{"repose.numerics.reorder_interval_builds", "2000000"}});
+  EXPECT_EQ(r.substr(0, r.find(" |")), "repose.numerics.reorder_interval_builds") << r;
+  EXPECT_NE(r.find("allowed [0, 1e+06]"), std::string::npos) << r;
+}
+
 TEST(FieldPath, SetsNumbersEnumsAndNestedFields) {
   v1::JobSpec spec;
   EXPECT_EQ(jobs::set_field(spec, "impact.normal_speed_m_s", "1.5"), "");

@@ -1,5 +1,7 @@
 #include "server/dem/freezing/freezer.h"
 
+#include <algorithm>
+
 namespace snowpile::dem {
 
 size_t Freezer::update(Simulation& sim) {
@@ -9,15 +11,16 @@ size_t Freezer::update(Simulation& sim) {
   next_check_s_ += config_.check_interval_s;
   const auto& bodies = sim.bodies();
   const size_t n = bodies.size();
-  // Bodies keep their creation order through removals, so the old tracks and the
-  // current bodies merge by id in one pass.
+  // Tracks are kept by id: the engine may renumber bodies between checks.
   std::vector<Track> next;
   next.reserve(n);
-  size_t k = 0, frozen = 0;
+  size_t frozen = 0;
   const double limit2 = config_.displacement_m * config_.displacement_m;
   for (size_t b = 0; b < n; ++b) {
-    while (k < tracks_.size() && tracks_[k].id < bodies.id[b]) ++k;
-    const bool seen = k < tracks_.size() && tracks_[k].id == bodies.id[b];
+    const auto it = std::lower_bound(tracks_.begin(), tracks_.end(), bodies.id[b],
+                                     [](const Track& t, uint64_t id) { return t.id < id; });
+    const bool seen = it != tracks_.end() && it->id == bodies.id[b];
+    const size_t k = static_cast<size_t>(it - tracks_.begin());
     uint32_t still = 0;
     if (seen && bodies.motion[b] == Motion::kDynamic &&
         (bodies.pos[b] - tracks_[k].pos).squaredNorm() < limit2) {
@@ -29,6 +32,7 @@ size_t Freezer::update(Simulation& sim) {
     }
     next.push_back({bodies.id[b], bodies.pos[b], still});
   }
+  std::sort(next.begin(), next.end(), [](const Track& a, const Track& b) { return a.id < b.id; });
   tracks_.swap(next);
   return frozen;
 }

@@ -35,7 +35,7 @@ class Freezer {
     Vec3 pos;
     uint32_t still;
   };
-  std::vector<Track> tracks_;  // by increasing body id, as the bodies are
+  std::vector<Track> tracks_;  // by increasing body id
 };
 
 }  // namespace snowpile::dem
