@@ -245,6 +245,10 @@ void Simulation::compute_forces() {
     uint32_t touched_lo = UINT32_MAX, touched_hi = 0;
 
     const bool epsd = options.rolling == contact::RollingKind::kEpsd;
+    // EPSD reads the rolling inertia, CDT the rolling compliance; SDS and no
+    // rolling read neither.
+    const bool lever_inertia = options.rolling != contact::RollingKind::kNone &&
+                               options.rolling != contact::RollingKind::kSds;
     // A frozen or driven body has infinite mass for its contacts.
     auto inv_mass = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0; };
     auto turns = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic; };
@@ -288,15 +292,16 @@ void Simulation::compute_forces() {
         in.slip_rel = (bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
                       (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j));
         in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
-        // 1 / (I + m l^2) of each body about the contact point (0 when it cannot turn).
-        const double ri_inv =
-            turns(bi) ? 1.0 / (scalar_inertia(bodies_.inertia[bi]) +
-                                            bodies_.mass[bi] * in.lever_i_m * in.lever_i_m)
-                                   : 0.0;
-        const double rj_inv =
-            turns(bj) ? 1.0 / (scalar_inertia(bodies_.inertia[bj]) +
-                                            bodies_.mass[bj] * in.lever_j_m * in.lever_j_m)
-                                   : 0.0;
+        // 1 / (I + m l^2) of each body about the contact point (0 when it cannot
+        // turn), for the laws that read it: two divisions a contact otherwise.
+        const double ri_inv = lever_inertia && turns(bi)
+                                  ? 1.0 / (scalar_inertia(bodies_.inertia[bi]) +
+                                           bodies_.mass[bi] * in.lever_i_m * in.lever_i_m)
+                                  : 0.0;
+        const double rj_inv = lever_inertia && turns(bj)
+                                  ? 1.0 / (scalar_inertia(bodies_.inertia[bj]) +
+                                           bodies_.mass[bj] * in.lever_j_m * in.lever_j_m)
+                                  : 0.0;
         in.rolling_inertia_kg_m2 = epsd && (ri_inv + rj_inv) > 0.0 ? 1.0 / (ri_inv + rj_inv) : kInf;
         // Rolling couples spin to translation through the contact: the moment that
         // stops the relative rolling in one step acts on I + m l^2 of each body.
