@@ -85,6 +85,7 @@ TEST(Bed, RenumberingAlongTheCurveKeepsEveryContactAndItsHistory) {
     c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
     c.contact.restitution = contact::RestitutionKind::kHiga;
     c.neighbor_skin_m = 0.05 * r;  // a rebuild every few dozen steps
+    c.threads = 1;
     c.reorder_interval_builds = reorder_interval_builds;
     auto sim = std::make_unique<Simulation>(c, table);
     const double half = 2e-3;

@@ -124,30 +124,40 @@ void VerletList::rebuild(const Spheres& spheres) {
 }
 
 void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count) {
-  // Removed spheres never come back, so kept pairs keep their relative order by i;
-  // partners of one i can change order only if indices are permuted, so re-sort.
-  std::vector<std::vector<std::pair<uint32_t, contact::ContactState>>> rows(new_count);
-  for (size_t i = 0; i + 1 < offsets_.size(); ++i) {
-    const uint32_t ni = new_index[i];
-    if (ni == UINT32_MAX) continue;
-    for (uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
-      const uint32_t nj = new_index[partners_[k]];
-      if (nj == UINT32_MAX) continue;
-      if (ni < nj) rows[ni].emplace_back(nj, states_[k]);
-      else rows[nj].emplace_back(ni, states_[k]);
+  // Kept pairs go to the row of their smaller new index; a permutation (the
+  // curve sort) can change which index is smaller and the partners' order, so
+  // each row is sorted again. Flat arrays: one pass to count, one to fill.
+  const size_t rows = offsets_.empty() ? 0 : offsets_.size() - 1;
+  new_offsets_.assign(new_count + 1, 0);
+  auto for_each_kept = [&](auto&& visit) {
+    for (size_t i = 0; i < rows; ++i) {
+      const uint32_t ni = new_index[i];
+      if (ni == UINT32_MAX) continue;
+      for (uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+        const uint32_t nj = new_index[partners_[k]];
+        if (nj != UINT32_MAX) visit(std::min(ni, nj), std::max(ni, nj), k);
+      }
     }
+  };
+  for_each_kept([&](uint32_t row, uint32_t, uint32_t) { ++new_offsets_[row + 1]; });
+  for (size_t i = 0; i < new_count; ++i) new_offsets_[i + 1] += new_offsets_[i];
+  found_pairs_.resize(new_offsets_[new_count]);  // (new partner, old pair index)
+  {
+    std::vector<uint32_t> fill(new_offsets_.begin(), new_offsets_.end() - 1);
+    for_each_kept([&](uint32_t row, uint32_t partner, uint32_t k) { found_pairs_[fill[row]++] = {partner, k}; });
   }
-  offsets_.assign(new_count + 1, 0);
-  partners_.clear();
-  states_.clear();
+  new_partners_.resize(found_pairs_.size());
+  new_states_.resize(found_pairs_.size());
   for (size_t i = 0; i < new_count; ++i) {
-    std::sort(rows[i].begin(), rows[i].end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (const auto& [j, s] : rows[i]) {
-      partners_.push_back(j);
-      states_.push_back(s);
+    std::sort(found_pairs_.begin() + new_offsets_[i], found_pairs_.begin() + new_offsets_[i + 1]);
+    for (uint32_t k = new_offsets_[i]; k < new_offsets_[i + 1]; ++k) {
+      new_partners_[k] = found_pairs_[k].first;
+      new_states_[k] = states_[found_pairs_[k].second];
     }
-    offsets_[i + 1] = static_cast<uint32_t>(partners_.size());
   }
+  offsets_.swap(new_offsets_);
+  partners_.swap(new_partners_);
+  states_.swap(new_states_);
   std::vector<Vec3> pos(new_count, Vec3::Zero());
   for (size_t i = 0; i < new_index.size() && i < built_pos_.size(); ++i) {
     if (new_index[i] != UINT32_MAX) pos[new_index[i]] = built_pos_[i];
