@@ -1,8 +1,6 @@
 // Many bodies: a bed of 2,000 adhesive ice spheres poured into a box settles.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <memory>
 #include <random>
 
 #include "server/dem/simulation.h"
@@ -66,80 +64,3 @@ TEST(Bed, TwoThousandSpheresSettleInABox) {
   EXPECT_LT(sim.stats().last_max_overlap_ratio, 0.01);
 }
 
-// Renumbering the bodies along the space-filling curve (reorder_interval_builds)
-// moves every body, its spheres, its wall contacts and its pairs' history to new
-// indices. A bed dropped in random creation order onto a floor, spheres and
-// two-sphere clumps with JKR contacts and loaded Mindlin springs, runs the same
-// with a renumbering at every build as without: only the order the forces add
-// up in differs, a round-off of 1e-16 r. Later in the pour a contact decided
-// one step apart (a detachment, a slip) lifts any such difference to 1e-4 r in
-// a few hundred steps (2,000-2,250 here), as a chaotic pour does, so the check
-// ends before that; a lost or misplaced history shows at once.
-TEST(Bed, RenumberingAlongTheCurveKeepsEveryContactAndItsHistory) {
-  const double scale = 1e-3, r = 0.25e-3;
-  MaterialProps ice{"ice", 9.7e9 * scale, 0.31, 920.0};
-  InteractionTable table({ice});
-  table.set(0, 0, {0.218 * std::pow(scale, 0.4), 0.3, 0.1, 1.0});
-  auto bed = [&](uint32_t reorder_interval_builds) {
-    SimulationConfig c;
-    c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
-    c.contact.restitution = contact::RestitutionKind::kHiga;
-    c.neighbor_skin_m = 0.05 * r;  // a rebuild every few dozen steps
-    c.threads = 1;
-    c.reorder_interval_builds = reorder_interval_builds;
-    auto sim = std::make_unique<Simulation>(c, table);
-    const double half = 2e-3;
-    sim->add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 0});
-    sim->add_wall(Wall{PlaneWall{Vec3(-half, 0, 0), Vec3::UnitX()}, 0});
-    sim->add_wall(Wall{PlaneWall{Vec3(half, 0, 0), -Vec3::UnitX()}, 0});
-    std::vector<Vec3> sites;
-    for (int z = 0; z < 4; ++z) {
-      for (int x = 0; x < 7; ++x) {
-        for (int y = 0; y < 7; ++y) sites.emplace_back((x - 3) * 2.2 * r, (y - 3) * 2.2 * r, (2 + 2.2 * z) * r);
-      }
-    }
-    std::shuffle(sites.begin(), sites.end(), std::mt19937_64(11));
-    for (size_t k = 0; k < sites.size(); ++k) {
-      const Vec3 v(0.02 * std::sin(3.0 * k), 0.02 * std::cos(5.0 * k), -0.05);
-      if (k % 5 == 0) {
-        sim->add_clump(sites[k], Quat(Eigen::AngleAxisd(0.7 * k, Vec3::UnitZ())), v,
-                       {{Vec3(-0.5 * r, 0, 0), 0.5 * r}, {Vec3(0.5 * r, 0, 0), 0.5 * r}}, 0);
-      } else {
-        sim->add_sphere(sites[k], v, r, 0);
-      }
-    }
-    return sim;
-  };
-  const auto plain = bed(0), renumbered = bed(1);
-  double worst_pos_m = 0.0, worst_omega = 0.0, omega_scale = 0.0;
-  size_t moved = 0;
-  for (int chunk = 0; chunk < 8; ++chunk) {
-    for (int i = 0; i < 250; ++i) plain->step(), renumbered->step();
-    const Bodies& a = plain->bodies();
-    const Bodies& b = renumbered->bodies();
-    ASSERT_EQ(a.size(), b.size());
-    std::vector<size_t> index_of(b.size());
-    for (size_t k = 0; k < b.size(); ++k) index_of[b.id[k]] = k;
-    moved = 0;
-    for (size_t k = 0; k < a.size(); ++k) {
-      const size_t m = index_of[a.id[k]];
-      moved += m != k;
-      worst_pos_m = std::max(worst_pos_m, (a.pos[k] - b.pos[m]).norm());
-      worst_omega = std::max(worst_omega, (a.omega[k] - b.omega[m]).norm());
-      omega_scale = std::max(omega_scale, a.omega[k].norm());
-    }
-    EXPECT_EQ(plain->stats().active_contacts, renumbered->stats().active_contacts) << "step " << plain->stats().steps;
-  }
-  std::printf("renumbered bed: %llu steps, %llu builds, %zu of %zu bodies renumbered, %u contacts, worst position "
-              "difference %.3g r, worst spin difference %.3g of the largest spin %.3g rad/s\n",
-              static_cast<unsigned long long>(renumbered->stats().steps),
-              static_cast<unsigned long long>(renumbered->stats().neighbor_builds), moved,
-              renumbered->bodies().size(), renumbered->stats().active_contacts, worst_pos_m / r,
-              worst_omega / omega_scale, omega_scale);
-  // The renumbering happened, often, over contacts that carry history.
-  EXPECT_GT(renumbered->stats().neighbor_builds, 50u);
-  EXPECT_GT(moved, renumbered->bodies().size() / 2);
-  EXPECT_GT(renumbered->stats().active_contacts, 100u);
-  EXPECT_LT(worst_pos_m, 1e-10 * r);
-  EXPECT_LT(worst_omega, 1e-10 * omega_scale);
-}

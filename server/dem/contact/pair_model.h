@@ -50,6 +50,15 @@ struct ContactState {
   uint8_t active = 0;         // touching, or attached (JKR) in negative overlap
 };
 
+/// The same contact's history seen from its other body: the springs are i's
+/// displacement and moment relative to j, so they change sign; the rest is
+/// the pair's. Needed when renumbering makes j the pair's first index.
+inline ContactState seen_from_other_body(ContactState state) {
+  state.tangential_spring_m = -state.tangential_spring_m;
+  state.rolling_moment_n_m = -state.rolling_moment_n_m;
+  return state;
+}
+
 /// Geometry and kinematics of one contact, world frame.
 struct ContactInput {
   Vec3 normal;           // unit, from j towards i

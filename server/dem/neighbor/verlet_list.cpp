@@ -125,8 +125,9 @@ void VerletList::rebuild(const Spheres& spheres) {
 
 void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count) {
   // Kept pairs go to the row of their smaller new index; a permutation (the
-  // curve sort) can change which index is smaller and the partners' order, so
-  // each row is sorted again. Flat arrays: one pass to count, one to fill.
+  // curve sort) can change which index is smaller, and then the history is
+  // turned to the new first body, and the partners' order, so each row is
+  // sorted again. Flat arrays: one pass to count, one to fill.
   const size_t rows = offsets_.empty() ? 0 : offsets_.size() - 1;
   new_offsets_.assign(new_count + 1, 0);
   auto for_each_kept = [&](auto&& visit) {
@@ -135,16 +136,20 @@ void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count)
       if (ni == UINT32_MAX) continue;
       for (uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
         const uint32_t nj = new_index[partners_[k]];
-        if (nj != UINT32_MAX) visit(std::min(ni, nj), std::max(ni, nj), k);
+        if (nj != UINT32_MAX) visit(std::min(ni, nj), std::max(ni, nj), k, nj < ni);
       }
     }
   };
-  for_each_kept([&](uint32_t row, uint32_t, uint32_t) { ++new_offsets_[row + 1]; });
+  for_each_kept([&](uint32_t row, uint32_t, uint32_t, bool) { ++new_offsets_[row + 1]; });
   for (size_t i = 0; i < new_count; ++i) new_offsets_[i + 1] += new_offsets_[i];
   found_pairs_.resize(new_offsets_[new_count]);  // (new partner, old pair index)
+  swapped_.assign(partners_.size(), 0);
   {
     std::vector<uint32_t> fill(new_offsets_.begin(), new_offsets_.end() - 1);
-    for_each_kept([&](uint32_t row, uint32_t partner, uint32_t k) { found_pairs_[fill[row]++] = {partner, k}; });
+    for_each_kept([&](uint32_t row, uint32_t partner, uint32_t k, bool swapped) {
+      found_pairs_[fill[row]++] = {partner, k};
+      swapped_[k] = swapped;
+    });
   }
   new_partners_.resize(found_pairs_.size());
   new_states_.resize(found_pairs_.size());
@@ -152,7 +157,8 @@ void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count)
     std::sort(found_pairs_.begin() + new_offsets_[i], found_pairs_.begin() + new_offsets_[i + 1]);
     for (uint32_t k = new_offsets_[i]; k < new_offsets_[i + 1]; ++k) {
       new_partners_[k] = found_pairs_[k].first;
-      new_states_[k] = states_[found_pairs_[k].second];
+      const uint32_t old_k = found_pairs_[k].second;
+      new_states_[k] = swapped_[old_k] ? contact::seen_from_other_body(states_[old_k]) : states_[old_k];
     }
   }
   offsets_.swap(new_offsets_);

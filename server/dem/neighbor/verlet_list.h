@@ -27,8 +27,9 @@ class VerletList {
   /// left out. History of pairs that stay neighbors is kept.
   void rebuild(const Spheres& spheres);
 
-  /// Renumbers spheres after some were removed: `new_index[old]` is the new index
-  /// or UINT32_MAX for a removed sphere. History of kept pairs is kept.
+  /// Renumbers spheres (removed ones, or a new order): `new_index[old]` is the new
+  /// index or UINT32_MAX for a removed sphere. History of kept pairs is kept, seen
+  /// from the pair's new first sphere.
   void remap(const std::vector<uint32_t>& new_index, size_t new_count);
 
   size_t sphere_count() const { return offsets_.empty() ? 0 : offsets_.size() - 1; }
@@ -55,6 +56,7 @@ class VerletList {
   std::vector<uint32_t> new_offsets_, new_partners_;
   std::vector<contact::ContactState> new_states_;
   std::vector<std::pair<uint32_t, uint32_t>> found_pairs_;
+  std::vector<uint8_t> swapped_;  // remap: pairs whose first index becomes the second
 };
 
 }  // namespace snowpile::dem

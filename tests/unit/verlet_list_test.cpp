@@ -1,0 +1,77 @@
+// The Verlet list's renumbering (VerletList::remap) with plain numbers: a removal
+// keeps the pairs' order; a permutation that makes a pair's second sphere its
+// first turns the pair's history to that sphere (the springs change sign).
+#include <gtest/gtest.h>
+
+#include "server/dem/neighbor/verlet_list.h"
+
+using namespace snowpile::dem;
+
+namespace {
+
+Spheres touching_row(int count, double r) {
+  Spheres s;
+  for (int k = 0; k < count; ++k) {
+    s.pos.emplace_back(2.0 * r * k * 0.99, 0.0, 0.0);
+    s.offset.push_back(Vec3::Zero());
+    s.radius.push_back(r);
+    s.body.push_back(static_cast<uint32_t>(k));
+    s.material.push_back(0);
+  }
+  return s;
+}
+
+contact::ContactState loaded(double x) {
+  contact::ContactState st;
+  st.tangential_spring_m = Vec3(x, 2 * x, 3 * x);
+  st.rolling_moment_n_m = Vec3(-x, 0.5 * x, 7 * x);
+  st.damping_beta = 0.25;
+  st.jkr_a0_m = 1e-5;
+  st.jkr_overlap_per_unit = 3e8;
+  st.jkr_root = 1.1;
+  st.active = 1;
+  return st;
+}
+
+}  // namespace
+
+TEST(VerletList, RemapTurnsTheHistoryOfAPairWhoseFirstSphereBecomesItsSecond) {
+  const double r = 1e-4;
+  VerletList list(0.1 * r);
+  list.rebuild(touching_row(3, r));  // pairs (0,1) and (1,2)
+  ASSERT_EQ(list.pair_count(), 2u);
+  ASSERT_EQ(list.partner(list.begin(0)), 1u);
+  list.state(list.begin(0)) = loaded(1e-7);  // (0,1)
+  list.state(list.begin(1)) = loaded(2e-7);  // (1,2)
+  // Reverse the row: 0 -> 2, 1 -> 1, 2 -> 0. Pair (0,1) becomes (1,2) seen from
+  // the old 1, pair (1,2) becomes (0,1) seen from the old 2.
+  list.remap({2, 1, 0}, 3);
+  ASSERT_EQ(list.pair_count(), 2u);
+  ASSERT_EQ(list.begin(0) + 1, list.end(0));
+  ASSERT_EQ(list.partner(list.begin(0)), 1u);
+  ASSERT_EQ(list.partner(list.begin(1)), 2u);
+  const auto& was_12 = list.state(list.begin(0));
+  const auto& was_01 = list.state(list.begin(1));
+  EXPECT_EQ(was_12.tangential_spring_m, -loaded(2e-7).tangential_spring_m);
+  EXPECT_EQ(was_12.rolling_moment_n_m, -loaded(2e-7).rolling_moment_n_m);
+  EXPECT_EQ(was_01.tangential_spring_m, -loaded(1e-7).tangential_spring_m);
+  EXPECT_EQ(was_01.rolling_moment_n_m, -loaded(1e-7).rolling_moment_n_m);
+  // What belongs to the pair, not to one side, is kept as it was.
+  EXPECT_EQ(was_01.damping_beta, 0.25);
+  EXPECT_EQ(was_01.jkr_a0_m, 1e-5);
+  EXPECT_EQ(was_01.jkr_overlap_per_unit, 3e8);
+  EXPECT_EQ(was_01.jkr_root, 1.1);
+  EXPECT_EQ(was_01.active, 1);
+}
+
+TEST(VerletList, RemapAfterARemovalKeepsThePairsAsTheyWere) {
+  const double r = 1e-4;
+  VerletList list(0.1 * r);
+  list.rebuild(touching_row(4, r));  // (0,1), (1,2), (2,3)
+  list.state(list.begin(2)) = loaded(3e-7);  // (2,3)
+  list.remap({0, UINT32_MAX, 1, 2}, 3);      // sphere 1 goes
+  ASSERT_EQ(list.pair_count(), 1u);          // only (2,3), now (1,2)
+  ASSERT_EQ(list.partner(list.begin(1)), 2u);
+  EXPECT_EQ(list.state(list.begin(1)).tangential_spring_m, loaded(3e-7).tangential_spring_m);
+  EXPECT_EQ(list.state(list.begin(1)).rolling_moment_n_m, loaded(3e-7).rolling_moment_n_m);
+}
