@@ -74,15 +74,19 @@ STUDIES = {
     # full E is hours a seed (docs/performance.md), so each difference is measured
     # alone: full E on quick's scene, and thesis's scene at quick's stiffness (with
     # quick's overlap limit, which E/1000 needs).
-    "fidelity": (QUICK, ("quick scene, full E", ["repose.numerics.youngs_modulus_scale=1"]), [1, 2, 3], [
+    "fidelity": (QUICK, ("quick scene, full E", ["repose.numerics.youngs_modulus_scale=1"]), [1, 2, 3, 4, 5], [
         ("quick scene, E/10", ["repose.numerics.youngs_modulus_scale=0.1"], [1, 2]),
         ("quick scene, E/100", ["repose.numerics.youngs_modulus_scale=0.01"], [1, 2]),
         ("quick (E/1000)", [], [1, 2, 3]),
         # The shortcuts that keep the stiffness, together (the fastest inside the
-        # spread on the E/1000 scene, `shortcuts` study).
+        # spread on the E/1000 scene, `shortcuts` study), and each alone.
         ("full E, step 0.4 Rayleigh + drag off", ["repose.numerics.youngs_modulus_scale=1",
                                                  "repose.numerics.time_step_fraction=0.4", "repose.drag=false",
-                                                 "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+                                                 "repose.numerics.min_steps_per_contact=5"], [1, 2, 3, 4, 5]),
+        ("full E, step 0.4 Rayleigh", ["repose.numerics.youngs_modulus_scale=1",
+                                       "repose.numerics.time_step_fraction=0.4",
+                                       "repose.numerics.min_steps_per_contact=5"], [1, 2, 3]),
+        ("full E, drag off", ["repose.numerics.youngs_modulus_scale=1", "repose.drag=false"], [1, 2, 3]),
         # Eq. 3.4 scales Γ, and the pull-off force with it, by s^(2/5): these keep both.
         ("quick scene, E/10, pull-off kept", pulloff_kept(0.1), [1, 2]),
         ("quick scene, E/100, pull-off kept", pulloff_kept(0.01), [1, 2]),
