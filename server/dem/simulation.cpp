@@ -51,6 +51,17 @@ constexpr size_t kParallelBodies = 4096;
 constexpr uint64_t kFrequentRebuildSteps = 40;
 constexpr uint64_t kRareRebuildSteps = 400;
 
+// Spreads the low 21 bits of x to every third bit (a Morton code's one axis).
+uint64_t spread_bits_3(uint64_t x) {
+  x &= 0x1fffff;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config, InteractionTable interactions)
@@ -478,21 +489,6 @@ void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
   }
   keep_bodies_in_order(kept);
 }
-
-namespace {
-
-// Spreads the low 21 bits of x to every third bit (a Morton code's one axis).
-uint64_t spread_bits_3(uint64_t x) {
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
-}  // namespace
 
 void Simulation::sort_bodies_along_curve() {
   const size_t nb = bodies_.size();

@@ -43,8 +43,7 @@ struct SimulationConfig {
   /// Every this many neighbor-list builds (and at the first), the bodies are
   /// renumbered along a space-filling curve so that neighbours sit near each
   /// other in memory: a poured pile's grains arrive in random places, and a
-  /// 10^5 bed in random order runs 5x slower than in lattice order
-  /// (docs/performance.md). Body indices change then; ids do not. The forces on a
+  /// 10^5 bed in random order runs 2.6x slower than sorted (docs/performance.md). Body indices change then; ids do not. The forces on a
   /// body add up in another order, so results differ in the last bits. 0: never.
   uint32_t reorder_interval_builds = 0;
 };

@@ -13,6 +13,30 @@
 
 using namespace snowpile::dem;
 
+namespace {
+
+constexpr double kScale = 1e-3;  // E/1000 with eq. 3.4: fast, and the laws are the same
+const MaterialProps kIce{"ice", 9.7e9 * kScale, 0.31, 920.0};
+
+InteractionTable ice_table(double sliding_friction, double rolling_friction) {
+  InteractionTable table({kIce});
+  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), sliding_friction, rolling_friction, 1.0});
+  return table;
+}
+
+// One thread (the checks are about order, not threads), a fixed skin.
+SimulationConfig config_for(double r, double skin_m, uint32_t reorder_interval_builds) {
+  SimulationConfig c;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
+  c.contact.restitution = contact::RestitutionKind::kHiga;
+  c.neighbor_skin_m = skin_m;
+  c.threads = 1;
+  c.reorder_interval_builds = reorder_interval_builds;
+  return c;
+}
+
+}  // namespace
+
 // Renumbering the bodies along the space-filling curve (reorder_interval_builds)
 // moves every body, its spheres, its wall contacts and its pairs' history to new
 // indices. A bed dropped in random creation order onto a floor, spheres and
@@ -23,18 +47,10 @@ using namespace snowpile::dem;
 // a few hundred steps (2,000-2,250 here), as a chaotic pour does, so the check
 // ends before that; a lost or misplaced history shows at once.
 TEST(Renumbering, ABedDroppedInRandomOrderKeepsEveryContactAndItsHistory) {
-  const double scale = 1e-3, r = 0.25e-3;
-  MaterialProps ice{"ice", 9.7e9 * scale, 0.31, 920.0};
-  InteractionTable table({ice});
-  table.set(0, 0, {0.218 * std::pow(scale, 0.4), 0.3, 0.1, 1.0});
+  const double r = 0.25e-3;
   auto bed = [&](uint32_t reorder_interval_builds) {
-    SimulationConfig c;
-    c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
-    c.contact.restitution = contact::RestitutionKind::kHiga;
-    c.neighbor_skin_m = 0.05 * r;  // a rebuild every few dozen steps
-    c.threads = 1;
-    c.reorder_interval_builds = reorder_interval_builds;
-    auto sim = std::make_unique<Simulation>(c, table);
+    // A thin skin: a rebuild every few dozen steps.
+    auto sim = std::make_unique<Simulation>(config_for(r, 0.05 * r, reorder_interval_builds), ice_table(0.3, 0.1));
     const double half = 2e-3;
     sim->add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 0});
     sim->add_wall(Wall{PlaneWall{Vec3(-half, 0, 0), Vec3::UnitX()}, 0});
@@ -100,22 +116,14 @@ TEST(Renumbering, ABedDroppedInRandomOrderKeepsEveryContactAndItsHistory) {
 // same to round-off; left unturned, the springs push it the wrong way (checked
 // by breaking it).
 TEST(Renumbering, AGrainHangingOnACarriedGrainKeepsItsLoadedSpringsWhenTheirOrderFlips) {
-  const double scale = 1e-3, r = 0.25e-3, u = 0.0005, skin = 0.01 * r;
+  const double r = 0.25e-3, u = 0.0005, skin = 0.01 * r;
   const double cell = 2.0 * r + skin;  // the sort's cell with a fixed skin
   const Vec3 carrier_start(4.0 * cell + 0.005 * r, 4.5 * cell, 4.5 * cell);
   const Vec3 grain_start = carrier_start + Vec3(1.999 * r, 0, 0);  // 0.006 r short of the next cell
-  MaterialProps ice{"ice", 9.7e9 * scale, 0.31, 920.0};
-  InteractionTable table({ice});
-  table.set(0, 0, {0.218 * std::pow(scale, 0.4), 0.5, 0.5, 1.0});
   auto hanging = [&](uint32_t reorder_interval_builds) {
-    SimulationConfig c;
-    c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
-    c.contact.restitution = contact::RestitutionKind::kHiga;
+    SimulationConfig c = config_for(r, skin, reorder_interval_builds);
     c.contact.rolling = contact::RollingKind::kEpsd;
-    c.neighbor_skin_m = skin;
-    c.threads = 1;
-    c.reorder_interval_builds = reorder_interval_builds;
-    auto sim = std::make_unique<Simulation>(c, table);
+    auto sim = std::make_unique<Simulation>(c, ice_table(0.5, 0.5));
     sim->add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0, 0, Motion::kKinematic);  // pins the sort's grid
     sim->add_sphere(grain_start, Vec3(u, 0, 0), r, 0);
     sim->add_sphere(carrier_start, Vec3(u, 0, 0), r, 0, 0, Motion::kKinematic);
