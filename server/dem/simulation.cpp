@@ -175,6 +175,8 @@ void Simulation::ensure_wall_states() {
 }
 
 void Simulation::rebuild_neighbors() {
+  const uint32_t reorder_every = config_.reorder_interval_builds;
+  if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
   neighbors_.rebuild(spheres_);
   ensure_wall_states();
   const size_t ns = spheres_.size();
@@ -639,10 +641,8 @@ void Simulation::step() {
     neighbors_.set_skin(config_.neighbor_skin_m > 0.0 ? config_.neighbor_skin_m
                                                       : 0.4 * (r_min < kInf ? r_min : 1e-3));
   }
-  const uint32_t reorder_every = config_.reorder_interval_builds;
   if (!forces_ready_) {
     update_sphere_positions();
-    if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
     rebuild_neighbors();
     compute_forces();
     forces_ready_ = true;
@@ -675,7 +675,6 @@ void Simulation::step() {
   ++steps_since_rebuild_;
   if (neighbors_.needs_rebuild(spheres_, nb >= kParallelBodies ? threads : 1)) {
     adapt_skin();
-    if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
     rebuild_neighbors();
     steps_since_rebuild_ = 0;
   }

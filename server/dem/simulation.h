@@ -43,8 +43,9 @@ struct SimulationConfig {
   /// Every this many neighbor-list builds (and at the first), the bodies are
   /// renumbered along a space-filling curve so that neighbours sit near each
   /// other in memory: a poured pile's grains arrive in random places, and a
-  /// 10^5 bed in random order runs 2.6x slower than sorted (docs/performance.md). Body indices change then; ids do not. The forces on a
-  /// body add up in another order, so results differ in the last bits. 0: never.
+  /// 10^5 bed in random order runs 2.6x slower than sorted (docs/performance.md).
+  /// Body indices change then; ids do not. The forces on a body add up in
+  /// another order, so results differ in the last bits. 0: never.
   uint32_t reorder_interval_builds = 0;
 };
 
@@ -159,7 +160,8 @@ class Simulation {
   void check_energy();
   void ensure_wall_states();
   /// Rebuilds the neighbor list and, with it, which spheres can reach a wall
-  /// before the next rebuild.
+  /// before the next rebuild; first sorts the bodies along the curve when
+  /// reorder_interval_builds says so.
   void rebuild_neighbors();
   uint32_t deepest_overlap_body() const;
   /// The checkpointed fields, in one list for saving (const Self, StateWriter)

@@ -63,4 +63,3 @@ TEST(Bed, TwoThousandSpheresSettleInABox) {
   EXPECT_EQ(sim.bodies().size(), 2000u);
   EXPECT_LT(sim.stats().last_max_overlap_ratio, 0.01);
 }
-

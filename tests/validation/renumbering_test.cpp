@@ -103,8 +103,8 @@ TEST(Renumbering, ABedDroppedInRandomOrderKeepsEveryContactAndItsHistory) {
   EXPECT_GT(renumbered->stats().neighbor_builds, 50u);
   EXPECT_GT(moved, renumbered->bodies().size() / 2);
   EXPECT_GT(renumbered->stats().active_contacts, 100u);
-  EXPECT_LT(worst_pos_m, 1e-10 * r);
-  EXPECT_LT(worst_omega, 1e-10 * omega_scale);
+  EXPECT_LT(worst_pos_m, 1e-12 * r);  // measured 7e-14 r; a lost history is 1e-2 r
+  EXPECT_LT(worst_omega, 1e-10 * omega_scale);  // measured 4e-12
 }
 
 // A grain stuck by JKR to the side of a fixed grain that is carried sideways
@@ -149,6 +149,8 @@ TEST(Renumbering, AGrainHangingOnACarriedGrainKeepsItsLoadedSpringsWhenTheirOrde
               sag_m / r, worst_pos_m / r, worst_omega);
   EXPECT_GT(flipped_at_step, 0u);
   EXPECT_LT(flipped_at_step, 6000u);
-  EXPECT_LT(worst_pos_m, 1e-9 * r);
-  EXPECT_LT(worst_omega, 1e-6);
+  // Measured 0 for both; unturned springs put the grain 4e-4 r off (its spin
+  // stays within 1e-14 rad/s even then, so the position is what tells).
+  EXPECT_LT(worst_pos_m, 1e-12 * r);
+  EXPECT_LT(worst_omega, 1e-12);
 }

@@ -20,11 +20,9 @@ size_t Freezer::update(Simulation& sim) {
     const auto it = std::lower_bound(tracks_.begin(), tracks_.end(), bodies.id[b],
                                      [](const Track& t, uint64_t id) { return t.id < id; });
     const bool seen = it != tracks_.end() && it->id == bodies.id[b];
-    const size_t k = static_cast<size_t>(it - tracks_.begin());
     uint32_t still = 0;
-    if (seen && bodies.motion[b] == Motion::kDynamic &&
-        (bodies.pos[b] - tracks_[k].pos).squaredNorm() < limit2) {
-      still = tracks_[k].still + 1;
+    if (seen && bodies.motion[b] == Motion::kDynamic && (bodies.pos[b] - it->pos).squaredNorm() < limit2) {
+      still = it->still + 1;
       if (still >= config_.checks) {
         sim.freeze(static_cast<uint32_t>(b));
         ++frozen;
