@@ -11,6 +11,7 @@
 
 #include "server/dem/contact/effective.h"
 #include "server/dem/integrate/rotation.h"
+#include "server/dem/parallel.h"
 
 namespace snowpile::dem {
 
@@ -154,19 +155,20 @@ void Simulation::set_angular_velocity(uint32_t b, const Vec3& omega) {
 
 int Simulation::thread_count() const { return config_.threads > 0 ? config_.threads : omp_get_max_threads(); }
 
+int Simulation::body_threads() const { return bodies_.size() >= kParallelBodies ? thread_count() : 1; }
+
 void Simulation::update_sphere_positions() {
   const size_t nb = bodies_.size();
-#pragma omp parallel for schedule(static) num_threads(thread_count()) if (nb >= kParallelBodies)
-  for (size_t b = 0; b < nb; ++b) {
+  parallel_for(nb, body_threads(), [&](size_t b) {
     const uint32_t s0 = bodies_.first_sphere[b];
     if (bodies_.sphere_count[b] == 1) {
       spheres_.pos[s0] = bodies_.pos[b];
-      continue;
+      return;
     }
     for (uint32_t s = s0; s < s0 + bodies_.sphere_count[b]; ++s) {
       spheres_.pos[s] = bodies_.pos[b] + bodies_.orientation[b] * spheres_.offset[s];
     }
-  }
+  });
 }
 
 void Simulation::ensure_wall_states() {
@@ -221,8 +223,7 @@ void Simulation::compute_forces() {
   vel_est_.resize(nb);
   omega_est_.resize(nb);
   const int threads = thread_count();
-#pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies)
-  for (size_t b = 0; b < nb; ++b) {
+  parallel_for(nb, body_threads(), [&](size_t b) {
     vel_est_[b] = bodies_.vel[b];
     omega_est_[b] = bodies_.omega[b];
     if (config_.synchronized_verlet && forces_ready_ && bodies_.motion[b] == Motion::kDynamic) {
@@ -231,7 +232,7 @@ void Simulation::compute_forces() {
       omega_est_[b] = bodies_.is_clump(b) ? angular_velocity(bodies_.orientation[b], l, bodies_.inertia[b])
                                           : Vec3(bodies_.inv_inertia[b] * l);
     }
-  }
+  });
 
   wake_.assign(nb, 0);
   // Per-thread force buffers stay zero between passes: each thread adds into
@@ -242,15 +243,14 @@ void Simulation::compute_forces() {
   thread_force_.resize(threads);
   thread_torque_.resize(threads);
   thread_touched_.assign(threads, {UINT32_MAX, 0});
-  double max_ratio = 0.0, max_overlap = 0.0;
-  uint32_t active = 0;
+  thread_totals_.assign(threads, {});
 
-  // Sum of every force, torque and position component: finite exactly when all
-  // are (a NaN or an infinity stays in the sum), checked without another pass.
-  double health = 0.0;
-#pragma omp parallel num_threads(threads) reduction(max : max_ratio, max_overlap) reduction(+ : active, health)
-  {
-    const int tid = omp_get_thread_num();
+  parallel_team(threads, [&](int tid) {
+    double max_ratio = 0.0, max_overlap = 0.0;
+    uint32_t active = 0;
+    // Sum of every force, torque and position component: finite exactly when all
+    // are (a NaN or an infinity stays in the sum), checked without another pass.
+    double health = 0.0;
     auto& force = thread_force_[tid];
     auto& torque = thread_torque_[tid];
     force.resize(nb, Vec3::Zero());
@@ -395,8 +395,17 @@ void Simulation::compute_forces() {
       bodies_.torque[b] = t;
       health += f.sum() + t.sum() + bodies_.pos[b].sum();
     }
-  }
+    thread_totals_[tid] = {max_ratio, max_overlap, health, active};
+  });
 
+  double max_ratio = 0.0, max_overlap = 0.0, health = 0.0;
+  uint32_t active = 0;
+  for (const auto& totals : thread_totals_) {
+    max_ratio = std::max(max_ratio, totals.max_ratio);
+    max_overlap = std::max(max_overlap, totals.max_overlap_m);
+    health += totals.health;
+    active += totals.active_contacts;
+  }
   stats_.active_contacts = active;
   stats_.max_overlap_ratio = std::max(stats_.max_overlap_ratio, max_ratio);
   stats_.max_overlap_m = std::max(stats_.max_overlap_m, max_overlap);
@@ -649,15 +658,13 @@ void Simulation::step() {
     energy_reference_j_ = mechanical_energy_j();
   }
   const size_t nb = bodies_.size();
-  const int threads = thread_count();
-#pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies)
-  for (size_t b = 0; b < nb; ++b) {
+  parallel_for(nb, body_threads(), [&](size_t b) {
     switch (bodies_.motion[b]) {
       case Motion::kFrozen:
-        continue;
+        return;
       case Motion::kKinematic:
         bodies_.pos[b] += dt * bodies_.vel[b];
-        continue;
+        return;
       case Motion::kDynamic:
         break;
     }
@@ -670,25 +677,24 @@ void Simulation::step() {
     } else {
       bodies_.omega[b] = bodies_.inv_inertia[b] * bodies_.ang_mom[b];
     }
-  }
+  });
   update_sphere_positions();
   ++steps_since_rebuild_;
-  if (neighbors_.needs_rebuild(spheres_, nb >= kParallelBodies ? threads : 1)) {
+  if (neighbors_.needs_rebuild(spheres_, body_threads())) {
     adapt_skin();
     rebuild_neighbors();
     steps_since_rebuild_ = 0;
   }
   compute_forces();
   wake_flagged();
-#pragma omp parallel for schedule(static) num_threads(threads) if (nb >= kParallelBodies)
-  for (size_t b = 0; b < nb; ++b) {
-    if (bodies_.motion[b] != Motion::kDynamic) continue;
+  parallel_for(nb, body_threads(), [&](size_t b) {
+    if (bodies_.motion[b] != Motion::kDynamic) return;
     bodies_.vel[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];
     bodies_.ang_mom[b] += 0.5 * dt * bodies_.torque[b];
     bodies_.omega[b] = bodies_.is_clump(b)
                            ? angular_velocity(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b])
                            : Vec3(bodies_.inv_inertia[b] * bodies_.ang_mom[b]);
-  }
+  });
   ++stats_.steps;
   stats_.simulated_time_s += dt;
   stats_.particle_steps += nb;

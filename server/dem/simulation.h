@@ -153,6 +153,8 @@ class Simulation {
 
  private:
   int thread_count() const;
+  /// Threads for the per-body passes: one below kParallelBodies bodies.
+  int body_threads() const;
   double smallest_radius_m() const;  // of the spheres; infinity with none
   void adapt_skin();
   void update_sphere_positions();
@@ -195,6 +197,13 @@ class Simulation {
   std::vector<Vec3> vel_est_, omega_est_;
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;  // zero between force passes
   std::vector<std::pair<uint32_t, uint32_t>> thread_touched_;      // bodies each thread wrote, [lo, hi]
+  struct ForcePassTotals {  // one thread's share of a force pass, combined after it
+    double max_ratio = 0.0;
+    double max_overlap_m = 0.0;
+    double health = 0.0;
+    uint32_t active_contacts = 0;
+  };
+  std::vector<ForcePassTotals> thread_totals_;
   SimulationStats stats_;
   bool forces_ready_ = false;
   double energy_reference_j_ = 0.0;  // E at start plus energy put in since

@@ -9,8 +9,14 @@ bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
   if (built_pos_.size() != spheres.size()) return true;
   const double limit2 = 0.25 * skin_m_ * skin_m_;
   const size_t n = spheres.size();
+  if (threads <= 1) {  // no one-thread region: its barrier is a system call (dem/parallel.h)
+    for (size_t i = 0; i < n; ++i) {
+      if ((spheres.pos[i] - built_pos_[i]).squaredNorm() > limit2) return true;
+    }
+    return false;
+  }
   bool moved = false;
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) reduction(|| : moved)
+#pragma omp parallel for schedule(static) num_threads(threads) reduction(|| : moved)
   for (size_t i = 0; i < n; ++i) {
     moved = moved || (spheres.pos[i] - built_pos_[i]).squaredNorm() > limit2;
   }
