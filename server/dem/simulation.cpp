@@ -219,20 +219,26 @@ void Simulation::compute_forces() {
   const auto& options = config_.contact;
   ensure_wall_states();
 
-  // Velocities the velocity-dependent forces see (see SimulationConfig).
-  vel_est_.resize(nb);
-  omega_est_.resize(nb);
+  // Velocities the velocity-dependent forces see (see SimulationConfig): estimates
+  // of the full-step velocities for synchronized Verlet, the bodies' own (the
+  // half-step ones) otherwise.
+  const bool estimate = config_.synchronized_verlet && forces_ready_;
   const int threads = thread_count();
-  parallel_for(nb, body_threads(), [&](size_t b) {
-    vel_est_[b] = bodies_.vel[b];
-    omega_est_[b] = bodies_.omega[b];
-    if (config_.synchronized_verlet && forces_ready_ && bodies_.motion[b] == Motion::kDynamic) {
+  if (estimate) {
+    vel_est_.resize(nb);
+    omega_est_.resize(nb);
+    parallel_for(nb, body_threads(), [&](size_t b) {
+      vel_est_[b] = bodies_.vel[b];
+      omega_est_[b] = bodies_.omega[b];
+      if (bodies_.motion[b] != Motion::kDynamic) return;
       vel_est_[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];
       const Vec3 l = bodies_.ang_mom[b] + 0.5 * dt * bodies_.torque[b];
       omega_est_[b] = bodies_.is_clump(b) ? angular_velocity(bodies_.orientation[b], l, bodies_.inertia[b])
                                           : Vec3(bodies_.inv_inertia[b] * l);
-    }
-  });
+    });
+  }
+  const std::vector<Vec3>& vel_seen = estimate ? vel_est_ : bodies_.vel;
+  const std::vector<Vec3>& omega_seen = estimate ? omega_est_ : bodies_.omega;
 
   wake_.assign(nb, 0);
   // Per-thread force buffers stay zero between passes: each thread adds into
@@ -273,11 +279,11 @@ void Simulation::compute_forces() {
       const double ri = spheres_.radius[i];
       for (uint32_t k = neighbors_.begin(i); k < neighbors_.end(i); ++k) {
         const uint32_t j = neighbors_.partner(k);
-        auto& state = neighbors_.state(k);
         const Vec3 d = pi - spheres_.pos[j];
         const double rj = spheres_.radius[j];
         const double dist2 = d.squaredNorm();
         // Quick reject: apart and not holding an attached (JKR) contact.
+        auto& state = neighbors_.state(k);
         if (!state.active && dist2 >= (ri + rj) * (ri + rj)) continue;
         const uint32_t bj = spheres_.body[j];
         const bool frozen_i = bodies_.motion[bi] == Motion::kFrozen;
@@ -301,7 +307,7 @@ void Simulation::compute_forces() {
         const Vec3 cp = pi - in.lever_i_m * in.normal;
         const Vec3 arm_i = cp - bodies_.pos[bi];
         const Vec3 arm_j = cp - bodies_.pos[bj];
-        in.v_rel = (vel_est_[bi] + omega_est_[bi].cross(arm_i)) - (vel_est_[bj] + omega_est_[bj].cross(arm_j));
+        in.v_rel = (vel_seen[bi] + omega_seen[bi].cross(arm_i)) - (vel_seen[bj] + omega_seen[bj].cross(arm_j));
         in.slip_rel = (bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
                       (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j));
         in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
@@ -355,7 +361,7 @@ void Simulation::compute_forces() {
         in.lever_j_m = 0.0;
         const Vec3 cp = pi - in.lever_i_m * in.normal;
         const Vec3 arm_i = cp - bodies_.pos[bi];
-        in.v_rel = vel_est_[bi] + omega_est_[bi].cross(arm_i);
+        in.v_rel = vel_seen[bi] + omega_seen[bi].cross(arm_i);
         in.slip_rel = bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i);
         in.omega_rel = bodies_.omega[bi];
         const bool turns_i = turns(bi);
@@ -390,7 +396,7 @@ void Simulation::compute_forces() {
         thread_torque_[k][b].setZero();
       }
       f += bodies_.mass[b] * config_.gravity_m_s2;
-      if (config_.drag_enabled) f += Drag::force(config_.drag, vel_est_[b], bodies_.volume_radius[b]);
+      if (config_.drag_enabled) f += Drag::force(config_.drag, vel_seen[b], bodies_.volume_radius[b]);
       bodies_.force[b] = f;
       bodies_.torque[b] = t;
       health += f.sum() + t.sum() + bodies_.pos[b].sum();
