@@ -283,8 +283,8 @@ void Simulation::compute_forces() {
         const double rj = spheres_.radius[j];
         const double dist2 = d.squaredNorm();
         // Quick reject: apart and not holding an attached (JKR) contact.
+        if (!neighbors_.holds_contact(k) && dist2 >= (ri + rj) * (ri + rj)) continue;
         auto& state = neighbors_.state(k);
-        if (!state.active && dist2 >= (ri + rj) * (ri + rj)) continue;
         const uint32_t bj = spheres_.body[j];
         const bool frozen_i = bodies_.motion[bi] == Motion::kFrozen;
         const bool frozen_j = bodies_.motion[bj] == Motion::kFrozen;
@@ -329,6 +329,7 @@ void Simulation::compute_forces() {
         const auto& pair = interactions_.pair(spheres_.material[i], spheres_.material[j]);
         const bool was_active = state.active;
         const auto out = contact::evaluate_contact(options, pair, in, state);
+        neighbors_.note_contact(k, state.active);
         if (!out.in_contact) continue;
         ++active;
         if (frozen_i != frozen_j && (!was_active || in.v_rel.norm() > wake_speed_m_s_)) {

@@ -34,6 +34,7 @@ void VerletList::rebuild(const Spheres& spheres) {
     offsets_.swap(new_offsets_);
     partners_.clear();
     states_.clear();
+    holds_.clear();
     return;
   }
   double r_max = 0.0;
@@ -127,6 +128,12 @@ void VerletList::rebuild(const Spheres& spheres) {
   offsets_.swap(new_offsets_);
   partners_.swap(new_partners_);
   states_.swap(new_states_);
+  note_contacts_from_states();
+}
+
+void VerletList::note_contacts_from_states() {
+  holds_.resize(states_.size());
+  for (size_t k = 0; k < states_.size(); ++k) holds_[k] = states_[k].active;
 }
 
 void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count) {
@@ -170,6 +177,7 @@ void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count)
   offsets_.swap(new_offsets_);
   partners_.swap(new_partners_);
   states_.swap(new_states_);
+  note_contacts_from_states();
   std::vector<Vec3> pos(new_count, Vec3::Zero());
   for (size_t i = 0; i < new_index.size() && i < built_pos_.size(); ++i) {
     if (new_index[i] != UINT32_MAX) pos[new_index[i]] = built_pos_[i];
@@ -181,6 +189,9 @@ void VerletList::save_state(StateWriter& out) const {
   out(skin_m_, offsets_, partners_, states_, built_pos_, builds_);
 }
 
-void VerletList::load_state(StateReader& in) { in(skin_m_, offsets_, partners_, states_, built_pos_, builds_); }
+void VerletList::load_state(StateReader& in) {
+  in(skin_m_, offsets_, partners_, states_, built_pos_, builds_);
+  note_contacts_from_states();
+}
 
 }  // namespace snowpile::dem
