@@ -14,8 +14,10 @@
 namespace snowpile::dem {
 
 /// body(i) for every i in [0, n), statically split over `threads` threads.
+/// Flattened: with two call sites gcc kept `body` out of line, a call per index
+/// that reloaded every array's address.
 template <class Body>
-void parallel_for(size_t n, int threads, const Body& body) {
+[[gnu::flatten]] void parallel_for(size_t n, int threads, const Body& body) {
   if (threads <= 1) {
     for (size_t i = 0; i < n; ++i) body(i);
     return;
