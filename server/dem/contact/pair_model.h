@@ -84,9 +84,11 @@ struct ContactOutput {
   bool in_contact = false;
 };
 
-/// Evaluates one contact and advances its history.
-ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& pair, const ContactInput& in,
-                               ContactState& state);
+/// Evaluates one contact and advances its history. Flattened: gcc kept the
+/// tangent-plane turn, the slider and the springs out of line, about a third of
+/// the contact law's time in calls (docs/performance.md, sixth profile round).
+[[gnu::flatten]] ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& pair,
+                                                const ContactInput& in, ContactState& state);
 
 /// The restitution a new contact gets (constant, or Higa eqs. 3.1-3.3 from R* and
 /// the normal impact speed).
