@@ -250,6 +250,20 @@ void Simulation::compute_forces() {
   thread_torque_.resize(threads);
   thread_touched_.assign(threads, {UINT32_MAX, 0});
   thread_totals_.assign(threads, {});
+  // Each thread takes a contiguous block of spheres holding an equal share of the
+  // listed pairs. Equal blocks of spheres left one thread of a pour the pile's
+  // contacts and the other the falling grains, and two threads ran slower than
+  // one (docs/performance.md, sixth profile round).
+  std::vector<size_t> block_start(threads + 1, ns);
+  for (int t = 0; t < threads; ++t) {
+    const size_t share = neighbors_.pair_count() * t / threads;
+    size_t lo = 0, hi = ns;
+    while (lo < hi) {  // the first sphere whose pairs start at the share or later
+      const size_t mid = (lo + hi) / 2;
+      if (neighbors_.begin(mid) < share) lo = mid + 1; else hi = mid;
+    }
+    block_start[t] = t == 0 ? 0 : lo;
+  }
 
   parallel_team(threads, [&](int tid) {
     double max_ratio = 0.0, max_overlap = 0.0;
@@ -272,8 +286,7 @@ void Simulation::compute_forces() {
     auto inv_mass = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0; };
     auto turns = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic; };
 
-#pragma omp for schedule(static)
-    for (size_t i = 0; i < ns; ++i) {
+    for (size_t i = block_start[tid]; i < block_start[tid + 1]; ++i) {
       const uint32_t bi = spheres_.body[i];
       const Vec3& pi = spheres_.pos[i];
       const double ri = spheres_.radius[i];

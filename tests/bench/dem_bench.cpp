@@ -78,6 +78,9 @@ void BM_SettledBed(benchmark::State& state) {
 BENCHMARK(BM_SettledBed)
     ->ArgNames({"particles", "threads", "shuffled", "reorder"})
     ->Args({1000, 1, 0, 0})
+    ->Args({1000, 2, 0, 0})
+    ->Args({3000, 1, 0, 0})
+    ->Args({3000, 2, 0, 0})
     ->Args({10000, 1, 0, 0})
     ->Args({100000, 1, 0, 0})
     ->Args({100000, 2, 0, 0})
@@ -130,6 +133,7 @@ BENCHMARK(BM_PouringPile)
     ->Args({40, 10, 1})
     ->Args({20, 6, 1})
     ->Args({20, 15, 1})
+    ->Args({20, 15, 2})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 
