@@ -2,8 +2,9 @@
 /// OpenMP regions that cost nothing on one thread. libgomp gives a one-thread
 /// region (num_threads(1), or an if clause that is false) a team of its own, and
 /// every barrier of that team ends in a futex system call, waking nobody. A step
-/// passed through nine of them: on the one-thread small pile that was 20% of the
-/// run in libgomp and the kernel (docs/performance.md, sixth profile round). So on
+/// passed nine such barriers in six regions: on the one-thread small pile that was
+/// 20% of the run in libgomp and the kernel (docs/performance.md, sixth profile
+/// round). So on
 /// one thread these run the work as plain calls. Worksharing and barriers inside
 /// `team_body` are orphaned constructs: outside a region they run on the calling
 /// thread alone and their barriers return at once.

@@ -251,10 +251,11 @@ void Simulation::compute_forces() {
   thread_touched_.assign(threads, {UINT32_MAX, 0});
   thread_totals_.assign(threads, {});
   // Each thread takes a contiguous block of spheres holding an equal share of the
-  // listed pairs. Equal blocks of spheres left one thread of a pour the pile's
-  // contacts and the other the falling grains, and two threads ran slower than
-  // one (docs/performance.md, sixth profile round).
-  std::vector<size_t> block_start(threads + 1, ns);
+  // listed pairs. In a pour the falling grains, created last, sit at the end of
+  // the index range: equal blocks of spheres gave the first thread 80-100% of the
+  // contacts (docs/performance.md, sixth profile round).
+  auto& block_start = thread_block_start_;
+  block_start.assign(threads + 1, ns);
   for (int t = 0; t < threads; ++t) {
     const size_t share = neighbors_.pair_count() * t / threads;
     size_t lo = 0, hi = ns;

@@ -204,6 +204,7 @@ class Simulation {
     uint32_t active_contacts = 0;
   };
   std::vector<ForcePassTotals> thread_totals_;
+  std::vector<size_t> thread_block_start_;  // first sphere of each thread's block, then the count
   SimulationStats stats_;
   bool forces_ready_ = false;
   double energy_reference_j_ = 0.0;  // E at start plus energy put in since

@@ -38,13 +38,13 @@ class VerletList {
   uint32_t end(size_t i) const { return offsets_[i + 1]; }
   uint32_t partner(size_t k) const { return partners_[k]; }
   contact::ContactState& state(size_t k) { return states_[k]; }
+  const contact::ContactState& state(size_t k) const { return states_[k]; }
   /// Whether pair k held a contact (touching, or JKR-attached apart) at the last
   /// force pass: state(k).active, kept one byte a pair so that the force loop can
   /// pass over the pairs that are apart without loading their 88-byte history.
   /// Only the force loop makes a contact active, and it notes it here.
   bool holds_contact(size_t k) const { return holds_[k] != 0; }
   void note_contact(size_t k, bool holds) { holds_[k] = holds; }
-  const contact::ContactState& state(size_t k) const { return states_[k]; }
   uint64_t builds() const { return builds_; }
 
   void save_state(StateWriter& out) const;
