@@ -4,10 +4,9 @@
 /// every barrier of that team ends in a futex system call, waking nobody. A step
 /// passed nine such barriers in six regions: on the one-thread small pile that was
 /// 20% of the run in libgomp and the kernel (docs/performance.md, sixth profile
-/// round). So on
-/// one thread these run the work as plain calls. Worksharing and barriers inside
-/// `team_body` are orphaned constructs: outside a region they run on the calling
-/// thread alone and their barriers return at once.
+/// round). So on one thread these run the work as plain calls. Worksharing and
+/// barriers inside `team_body` are orphaned constructs: outside a region they run
+/// on the calling thread alone and their barriers return at once.
 #include <omp.h>
 
 #include <cstddef>

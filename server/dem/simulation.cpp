@@ -213,7 +213,6 @@ double Simulation::mechanical_energy_j() const {
 
 void Simulation::compute_forces() {
   const size_t nb = bodies_.size();
-  const size_t ns = spheres_.size();
   const size_t nw = walls_.size();
   const double dt = config_.time_step_s;
   const auto& options = config_.contact;
@@ -248,23 +247,13 @@ void Simulation::compute_forces() {
   // arithmetic, limits two threads there: docs/performance.md).
   thread_force_.resize(threads);
   thread_torque_.resize(threads);
-  thread_touched_.assign(threads, {UINT32_MAX, 0});
-  thread_totals_.assign(threads, {});
+  thread_pass_.assign(threads, {});
   // Each thread takes a contiguous block of spheres holding an equal share of the
   // listed pairs. In a pour the falling grains, created last, sit at the end of
   // the index range: equal blocks of spheres gave the first thread 80-100% of the
   // contacts (docs/performance.md, sixth profile round).
   auto& block_start = thread_block_start_;
-  block_start.assign(threads + 1, ns);
-  for (int t = 0; t < threads; ++t) {
-    const size_t share = neighbors_.pair_count() * t / threads;
-    size_t lo = 0, hi = ns;
-    while (lo < hi) {  // the first sphere whose pairs start at the share or later
-      const size_t mid = (lo + hi) / 2;
-      if (neighbors_.begin(mid) < share) lo = mid + 1; else hi = mid;
-    }
-    block_start[t] = t == 0 ? 0 : lo;
-  }
+  neighbors_.split_rows_by_pairs(threads, block_start);
 
   parallel_team(threads, [&](int tid) {
     double max_ratio = 0.0, max_overlap = 0.0;
@@ -396,7 +385,8 @@ void Simulation::compute_forces() {
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
       }
     }
-    thread_touched_[tid] = {touched_lo, touched_hi};
+    thread_pass_[tid].touched_lo = touched_lo;
+    thread_pass_[tid].touched_hi = touched_hi;
 #pragma omp barrier
 
     // Reduce the per-thread buffers, then add body forces.
@@ -404,7 +394,7 @@ void Simulation::compute_forces() {
     for (size_t b = 0; b < nb; ++b) {
       Vec3 f = Vec3::Zero(), t = Vec3::Zero();
       for (int k = 0; k < threads; ++k) {
-        if (b < thread_touched_[k].first || b > thread_touched_[k].second) continue;
+        if (b < thread_pass_[k].touched_lo || b > thread_pass_[k].touched_hi) continue;
         f += thread_force_[k][b];
         t += thread_torque_[k][b];
         thread_force_[k][b].setZero();
@@ -416,16 +406,20 @@ void Simulation::compute_forces() {
       bodies_.torque[b] = t;
       health += f.sum() + t.sum() + bodies_.pos[b].sum();
     }
-    thread_totals_[tid] = {max_ratio, max_overlap, health, active};
+    auto& pass = thread_pass_[tid];
+    pass.max_ratio = max_ratio;
+    pass.max_overlap_m = max_overlap;
+    pass.health = health;
+    pass.active_contacts = active;
   });
 
   double max_ratio = 0.0, max_overlap = 0.0, health = 0.0;
   uint32_t active = 0;
-  for (const auto& totals : thread_totals_) {
-    max_ratio = std::max(max_ratio, totals.max_ratio);
-    max_overlap = std::max(max_overlap, totals.max_overlap_m);
-    health += totals.health;
-    active += totals.active_contacts;
+  for (const auto& pass : thread_pass_) {
+    max_ratio = std::max(max_ratio, pass.max_ratio);
+    max_overlap = std::max(max_overlap, pass.max_overlap_m);
+    health += pass.health;
+    active += pass.active_contacts;
   }
   stats_.active_contacts = active;
   stats_.max_overlap_ratio = std::max(stats_.max_overlap_ratio, max_ratio);

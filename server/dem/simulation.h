@@ -196,14 +196,14 @@ class Simulation {
   std::vector<uint8_t> may_touch_wall_;
   std::vector<Vec3> vel_est_, omega_est_;
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;  // zero between force passes
-  std::vector<std::pair<uint32_t, uint32_t>> thread_touched_;      // bodies each thread wrote, [lo, hi]
-  struct ForcePassTotals {  // one thread's share of a force pass, combined after it
+  struct ThreadForcePass {  // what one thread of a force pass leaves for the others and for after it
+    uint32_t touched_lo = UINT32_MAX, touched_hi = 0;  // bodies it wrote, [lo, hi]
     double max_ratio = 0.0;
     double max_overlap_m = 0.0;
     double health = 0.0;
     uint32_t active_contacts = 0;
   };
-  std::vector<ForcePassTotals> thread_totals_;
+  std::vector<ThreadForcePass> thread_pass_;
   std::vector<size_t> thread_block_start_;  // first sphere of each thread's block, then the count
   SimulationStats stats_;
   bool forces_ready_ = false;

@@ -1,10 +1,13 @@
 // The OpenMP helpers of the DEM core (server/dem/parallel.h): on one thread the
 // work runs on the caller with no team (a one-thread team's barriers are system
-// calls), on more each index or thread index is visited exactly once.
+// calls), on more each index or thread index is visited exactly once. A team is
+// seen by omp_get_level(), which counts a one-thread region; omp_in_parallel()
+// does not (an inactive region), so it could not tell the two apart.
 #include <gtest/gtest.h>
 
 #include <omp.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "server/dem/parallel.h"
@@ -13,20 +16,20 @@ using namespace snowpile::dem;
 
 TEST(Parallel, OneThreadRunsOnTheCallerWithoutATeam) {
   std::vector<int> seen(100, 0);
-  bool in_region = true;
+  int deepest_level = 0;
   parallel_for(seen.size(), 1, [&](size_t i) {
     ++seen[i];
-    in_region = in_region && omp_in_parallel();
+    deepest_level = std::max(deepest_level, omp_get_level());
   });
   EXPECT_EQ(seen, std::vector<int>(100, 1));
-  EXPECT_FALSE(in_region);
+  EXPECT_EQ(deepest_level, 0);
   std::vector<int> team_threads;
   parallel_team(1, [&](int tid) {
     team_threads.push_back(tid);
-    in_region = omp_in_parallel();
+    deepest_level = std::max(deepest_level, omp_get_level());
   });
   EXPECT_EQ(team_threads, std::vector<int>{0});
-  EXPECT_FALSE(in_region);
+  EXPECT_EQ(deepest_level, 0);
 }
 
 TEST(Parallel, TwoThreadsVisitEachIndexAndThreadOnce) {
@@ -34,11 +37,11 @@ TEST(Parallel, TwoThreadsVisitEachIndexAndThreadOnce) {
   parallel_for(seen.size(), 2, [&](size_t i) { ++seen[i]; });  // each index written by one thread
   EXPECT_EQ(seen, std::vector<int>(1001, 1));
   std::vector<int> calls(2, 0);
-  std::vector<int> in_region(2, 0);
+  std::vector<int> levels(2, 0);
   parallel_team(2, [&](int tid) {
     ++calls[tid];
-    in_region[tid] = omp_in_parallel();
+    levels[tid] = omp_get_level();
   });
   EXPECT_EQ(calls, (std::vector<int>{1, 1}));
-  EXPECT_EQ(in_region, (std::vector<int>{1, 1}));
+  EXPECT_EQ(levels, (std::vector<int>{1, 1}));
 }

@@ -75,3 +75,28 @@ TEST(VerletList, RemapAfterARemovalKeepsThePairsAsTheyWere) {
   EXPECT_EQ(list.state(list.begin(1)).tangential_spring_m, loaded(3e-7).tangential_spring_m);
   EXPECT_EQ(list.state(list.begin(1)).rolling_moment_n_m, loaded(3e-7).rolling_moment_n_m);
 }
+
+// Twenty spheres in one tight cluster (every two of them a pair: row i holds 19 - i)
+// and twenty far apart (none). Two parts of equal pairs: rows 0-5 hold 19 + ... + 14 =
+// 99 of the 190, the first row whose pairs start at 95 or later being row 6 (85 before
+// it, 99 before row 7). Halving the rows instead would give one part all 190.
+TEST(VerletList, SplitRowsByPairsGivesEachPartAnEqualShareOfThePairs) {
+  const double r = 1e-4;
+  Spheres s;
+  for (int k = 0; k < 40; ++k) {
+    const bool clustered = k < 20;
+    s.pos.emplace_back(clustered ? 0.01 * r * k : 10.0 * r * k, clustered ? 0.02 * r * (k % 3) : 0.0, 0.0);
+    s.offset.push_back(Vec3::Zero());
+    s.radius.push_back(r);
+    s.body.push_back(static_cast<uint32_t>(k));
+    s.material.push_back(0);
+  }
+  VerletList list(0.1 * r);
+  list.rebuild(s);
+  ASSERT_EQ(list.pair_count(), 190u);
+  std::vector<size_t> first_row;
+  list.split_rows_by_pairs(2, first_row);
+  EXPECT_EQ(first_row, (std::vector<size_t>{0, 6, 40}));
+  list.split_rows_by_pairs(1, first_row);
+  EXPECT_EQ(first_row, (std::vector<size_t>{0, 40}));
+}

@@ -131,6 +131,17 @@ void VerletList::rebuild(const Spheres& spheres) {
   note_contacts_from_states();
 }
 
+void VerletList::split_rows_by_pairs(int parts, std::vector<size_t>& first_row) const {
+  const size_t rows = sphere_count();
+  first_row.resize(parts + 1);
+  for (int t = 0; t < parts; ++t) {
+    // The first row whose pairs start at the part's share or later.
+    const size_t share = pair_count() * t / parts;
+    first_row[t] = std::lower_bound(offsets_.begin(), offsets_.begin() + rows, share) - offsets_.begin();
+  }
+  first_row[parts] = rows;
+}
+
 void VerletList::note_contacts_from_states() {
   holds_.resize(states_.size());
   for (size_t k = 0; k < states_.size(); ++k) holds_[k] = states_[k].active;

@@ -45,6 +45,9 @@ class VerletList {
   /// Only the force loop makes a contact active, and it notes it here.
   bool holds_contact(size_t k) const { return holds_[k] != 0; }
   void note_contact(size_t k, bool holds) { holds_[k] = holds; }
+  /// Splits the rows into `parts` contiguous blocks holding equal shares of the
+  /// pairs (to within one row): part t is rows [first_row[t], first_row[t + 1]).
+  void split_rows_by_pairs(int parts, std::vector<size_t>& first_row) const;
   uint64_t builds() const { return builds_; }
 
   void save_state(StateWriter& out) const;
