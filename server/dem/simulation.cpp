@@ -239,7 +239,13 @@ void Simulation::compute_forces() {
   const std::vector<Vec3>& vel_seen = estimate ? vel_est_ : bodies_.vel;
   const std::vector<Vec3>& omega_seen = estimate ? omega_est_ : bodies_.omega;
 
-  wake_.assign(nb, 0);
+  // Flags are set only where a frozen body is touched: clear them only after a
+  // pass that set some.
+  if (wake_flags_set_) {
+    wake_.assign(nb, 0);
+  } else {
+    wake_.resize(nb, 0);
+  }
   // Per-thread force buffers stay zero between passes: each thread adds into
   // its own, notes the range of bodies it touched, and the reduction reads and
   // clears only those ranges. Spheres are split into contiguous blocks, so on a
@@ -257,7 +263,7 @@ void Simulation::compute_forces() {
 
   parallel_team(threads, [&](int tid) {
     double max_ratio = 0.0, max_overlap = 0.0;
-    uint32_t active = 0;
+    uint32_t active = 0, flagged = 0;
     // Sum of every force, torque and position component: finite exactly when all
     // are (a NaN or an infinity stays in the sum), checked without another pass.
     double health = 0.0;
@@ -311,8 +317,10 @@ void Simulation::compute_forces() {
         const Vec3 arm_i = cp - bodies_.pos[bi];
         const Vec3 arm_j = cp - bodies_.pos[bj];
         in.v_rel = (vel_seen[bi] + omega_seen[bi].cross(arm_i)) - (vel_seen[bj] + omega_seen[bj].cross(arm_j));
-        in.slip_rel = (bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
-                      (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j));
+        // Under classic Verlet the dashpots see the same velocities as the springs.
+        in.slip_rel = estimate ? Vec3((bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
+                                      (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j)))
+                               : in.v_rel;
         in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
         // 1 / (I + m l^2) of each body about the contact point (0 when it cannot
         // turn), for the laws that read it: two divisions a contact otherwise.
@@ -339,6 +347,7 @@ void Simulation::compute_forces() {
           // A moving body hits or rubs a frozen one: it wakes next step.
 #pragma omp atomic write
           wake_[frozen_i ? bi : bj] = 1;
+          ++flagged;
         }
         // Divide only for a new largest ratio.
         const double r_min = std::min(ri, rj);
@@ -366,7 +375,7 @@ void Simulation::compute_forces() {
         const Vec3 cp = pi - in.lever_i_m * in.normal;
         const Vec3 arm_i = cp - bodies_.pos[bi];
         in.v_rel = vel_seen[bi] + omega_seen[bi].cross(arm_i);
-        in.slip_rel = bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i);
+        in.slip_rel = estimate ? Vec3(bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) : in.v_rel;
         in.omega_rel = bodies_.omega[bi];
         const bool turns_i = turns(bi);
         in.rolling_inertia_kg_m2 =
@@ -411,11 +420,14 @@ void Simulation::compute_forces() {
     pass.max_overlap_m = max_overlap;
     pass.health = health;
     pass.active_contacts = active;
+    pass.wake_flags = flagged;
   });
 
   double max_ratio = 0.0, max_overlap = 0.0, health = 0.0;
   uint32_t active = 0;
+  wake_flags_set_ = false;
   for (const auto& pass : thread_pass_) {
+    wake_flags_set_ = wake_flags_set_ || pass.wake_flags > 0;
     max_ratio = std::max(max_ratio, pass.max_ratio);
     max_overlap = std::max(max_overlap, pass.max_overlap_m);
     health += pass.health;
@@ -461,6 +473,7 @@ void Simulation::freeze(uint32_t b) {
 }
 
 void Simulation::wake_flagged() {
+  if (!wake_flags_set_) return;
   for (size_t b = 0; b < wake_.size(); ++b) {
     if (!wake_[b] || bodies_.motion[b] != Motion::kFrozen) continue;
     bodies_.motion[b] = Motion::kDynamic;
@@ -746,6 +759,7 @@ void Simulation::load_state(StateReader& in) {
   }
   state_fields(*this, in);
   neighbors_.load_state(in);
+  wake_flags_set_ = true;  // the loaded flags may hold some
   may_touch_wall_.assign(spheres_.size(), 1);
   // The inverses are derived, not stored: the same divisions give the same bits.
   bodies_.inv_mass.resize(bodies_.mass.size());

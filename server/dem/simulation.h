@@ -202,6 +202,7 @@ class Simulation {
     double max_overlap_m = 0.0;
     double health = 0.0;
     uint32_t active_contacts = 0;
+    uint32_t wake_flags = 0;  // frozen bodies it flagged to wake
   };
   std::vector<ThreadForcePass> thread_pass_;
   std::vector<size_t> thread_block_start_;  // first sphere of each thread's block, then the count
@@ -213,6 +214,7 @@ class Simulation {
   uint64_t next_body_id_ = 0;
   uint64_t steps_since_rebuild_ = 0;
   std::vector<uint8_t> wake_;  // frozen bodies touched by a moving one this step
+  bool wake_flags_set_ = true;  // the last pass flagged some (or may have: a loaded state)
 };
 
 }  // namespace snowpile::dem
