@@ -671,6 +671,38 @@ void Simulation::adapt_skin() {
   neighbors_.set_skin(std::clamp(skin, 0.2 * r_min, 1.2 * r_min));
 }
 
+namespace {
+
+// The body arrays a kick reads and writes, their addresses in locals: Eigen
+// stores through types that may alias anything, so the vectors' own pointers
+// were reloaded after every store (perf annotate, docs/performance.md, seventh
+// profile round). Valid until bodies are added, removed or reordered.
+struct KickArrays {
+  explicit KickArrays(Bodies& b)
+      : pos(b.pos.data()),
+        vel(b.vel.data()),
+        omega(b.omega.data()),
+        ang_mom(b.ang_mom.data()),
+        force(b.force.data()),
+        torque(b.torque.data()),
+        inv_mass(b.inv_mass.data()),
+        inv_inertia(b.inv_inertia.data()),
+        motion(b.motion.data()),
+        sphere_count(b.sphere_count.data()) {}
+  Vec3* pos;
+  Vec3* vel;
+  Vec3* omega;
+  Vec3* ang_mom;
+  const Vec3* force;
+  const Vec3* torque;
+  const double* inv_mass;
+  const double* inv_inertia;
+  const Motion* motion;
+  const uint32_t* sphere_count;
+};
+
+}  // namespace
+
 void Simulation::step() {
   const double dt = config_.time_step_s;
   if (neighbors_.skin_m() <= 0.0) {
@@ -686,24 +718,25 @@ void Simulation::step() {
     energy_reference_j_ = mechanical_energy_j();
   }
   const size_t nb = bodies_.size();
-  parallel_for(nb, body_threads(), [&](size_t b) {
-    switch (bodies_.motion[b]) {
+  const KickArrays drift(bodies_);
+  parallel_for(nb, body_threads(), [=, this](size_t b) {
+    switch (drift.motion[b]) {
       case Motion::kFrozen:
         return;
       case Motion::kKinematic:
-        bodies_.pos[b] += dt * bodies_.vel[b];
+        drift.pos[b] += dt * drift.vel[b];
         return;
       case Motion::kDynamic:
         break;
     }
-    bodies_.vel[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];
-    bodies_.ang_mom[b] += 0.5 * dt * bodies_.torque[b];
-    bodies_.pos[b] += dt * bodies_.vel[b];
-    if (bodies_.is_clump(b)) {
-      rotate_free_body(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b], dt);
-      bodies_.omega[b] = angular_velocity(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b]);
+    drift.vel[b] += (0.5 * dt * drift.inv_mass[b]) * drift.force[b];
+    drift.ang_mom[b] += 0.5 * dt * drift.torque[b];
+    drift.pos[b] += dt * drift.vel[b];
+    if (drift.sphere_count[b] > 1) {
+      rotate_free_body(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b], dt);
+      drift.omega[b] = angular_velocity(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b]);
     } else {
-      bodies_.omega[b] = bodies_.inv_inertia[b] * bodies_.ang_mom[b];
+      drift.omega[b] = drift.inv_inertia[b] * drift.ang_mom[b];
     }
   });
   update_sphere_positions();
@@ -715,13 +748,17 @@ void Simulation::step() {
   }
   compute_forces();
   wake_flagged();
-  parallel_for(nb, body_threads(), [&](size_t b) {
-    if (bodies_.motion[b] != Motion::kDynamic) return;
-    bodies_.vel[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];
-    bodies_.ang_mom[b] += 0.5 * dt * bodies_.torque[b];
-    bodies_.omega[b] = bodies_.is_clump(b)
-                           ? angular_velocity(bodies_.orientation[b], bodies_.ang_mom[b], bodies_.inertia[b])
-                           : Vec3(bodies_.inv_inertia[b] * bodies_.ang_mom[b]);
+  // Again: a rebuild may have reordered the bodies.
+  const KickArrays kick(bodies_);
+  parallel_for(nb, body_threads(), [=, this](size_t b) {
+    if (kick.motion[b] != Motion::kDynamic) return;
+    kick.vel[b] += (0.5 * dt * kick.inv_mass[b]) * kick.force[b];
+    kick.ang_mom[b] += 0.5 * dt * kick.torque[b];
+    if (kick.sphere_count[b] > 1) {
+      kick.omega[b] = angular_velocity(bodies_.orientation[b], kick.ang_mom[b], bodies_.inertia[b]);
+    } else {
+      kick.omega[b] = kick.inv_inertia[b] * kick.ang_mom[b];
+    }
   });
   ++stats_.steps;
   stats_.simulated_time_s += dt;
