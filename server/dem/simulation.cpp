@@ -159,14 +159,19 @@ int Simulation::body_threads() const { return bodies_.size() >= kParallelBodies 
 
 void Simulation::update_sphere_positions() {
   const size_t nb = bodies_.size();
-  parallel_for(nb, body_threads(), [&](size_t b) {
-    const uint32_t s0 = bodies_.first_sphere[b];
-    if (bodies_.sphere_count[b] == 1) {
-      spheres_.pos[s0] = bodies_.pos[b];
+  // Addresses in locals, as in the kicks (KickArrays says why).
+  const Vec3* const body_pos = bodies_.pos.data();
+  const uint32_t* const first_sphere = bodies_.first_sphere.data();
+  const uint32_t* const sphere_count = bodies_.sphere_count.data();
+  Vec3* const sphere_pos = spheres_.pos.data();
+  parallel_for(nb, body_threads(), [=, this](size_t b) {
+    const uint32_t s0 = first_sphere[b];
+    if (sphere_count[b] == 1) {
+      sphere_pos[s0] = body_pos[b];
       return;
     }
-    for (uint32_t s = s0; s < s0 + bodies_.sphere_count[b]; ++s) {
-      spheres_.pos[s] = bodies_.pos[b] + bodies_.orientation[b] * spheres_.offset[s];
+    for (uint32_t s = s0; s < s0 + sphere_count[b]; ++s) {
+      sphere_pos[s] = body_pos[b] + bodies_.orientation[b] * spheres_.offset[s];
     }
   });
 }
