@@ -194,6 +194,7 @@ class Simulation {
   /// (a wall's distance changes no faster than the sphere moves, at most half the
   /// skin). 1 when unknown (added since, or restored from a checkpoint).
   std::vector<uint8_t> may_touch_wall_;
+  std::vector<uint8_t> fixed_sphere_;  // scratch of a build: a driven body at rest
   std::vector<Vec3> vel_est_, omega_est_;
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;  // zero between force passes
   struct ThreadForcePass {  // what one thread of a force pass leaves for the others and for after it

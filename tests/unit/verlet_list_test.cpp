@@ -100,3 +100,23 @@ TEST(VerletList, SplitRowsByPairsGivesEachPartAnEqualShareOfThePairs) {
   list.split_rows_by_pairs(1, first_row);
   EXPECT_EQ(first_row, (std::vector<size_t>{0, 40}));
 }
+
+// Spheres 0 and 1 fixed (driven bodies at rest), 2 free, all three touching in a
+// row: only (1,2) is listed, since two fixed spheres cannot meet. Any move of a
+// fixed sphere calls for a rebuild, however small; a free one may move half the skin.
+TEST(VerletList, PairsOfTwoFixedSpheresAreLeftOutAndAFixedSphereThatMovesCallsForARebuild) {
+  const double r = 1e-4;
+  VerletList list(0.1 * r);
+  Spheres s = touching_row(3, r);
+  list.rebuild(s, {1, 1, 0});
+  ASSERT_EQ(list.pair_count(), 1u);
+  EXPECT_EQ(list.begin(0), list.end(0));
+  EXPECT_EQ(list.partner(list.begin(1)), 2u);
+  EXPECT_FALSE(list.needs_rebuild(s));
+  s.pos[2].x() += 0.04 * r;  // a free sphere, under half the skin
+  EXPECT_FALSE(list.needs_rebuild(s));
+  s.pos[1].x() += 1e-6 * r;  // a fixed one, by a millionth of its radius
+  EXPECT_TRUE(list.needs_rebuild(s));
+  list.rebuild(touching_row(3, r));  // none fixed: every pair
+  EXPECT_EQ(list.pair_count(), 2u);
+}

@@ -228,3 +228,33 @@ TEST(HardCases, NonFiniteStateAndRunawayOverlapEndTheRunNamingTheParticle) {
     EXPECT_LE(fault->body(), 1u);
   }
 }
+
+// Two driven spheres at rest a hundredth of a radius apart: a pair the neighbor
+// list leaves out, since neither moves. Set one moving towards the other: when it
+// has travelled three hundredths of a radius (an eighth of the half skin that calls
+// for a rebuild of moving spheres) it must press on the other with the Hertz force
+// of the overlap, 4/3 E* sqrt(R*) delta^(3/2) (eq. 2.3; e = 1, so no dashpot, and a
+// head-on approach, so no friction).
+TEST(NeighborList, ADrivenSphereSetMovingMeetsAFixedOneWithTheHertzForce) {
+  SimulationConfig c;
+  c.contact.restitution = contact::RestitutionKind::kConstant;
+  c.energy_check_interval_steps = 0;
+  const double r = 100e-6, e_pa = 9.7e9 * 1e-3, nu = 0.31;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, e_pa, nu);
+  InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
+  table.set(0, 0, {0.0, 0.3, 0.1, 1.0});
+  Simulation sim(c, table);
+  sim.add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0, 0, Motion::kKinematic);
+  sim.add_sphere(Vec3(2.01 * r, 0, 0), Vec3::Zero(), r, 0, 0, Motion::kKinematic);
+  for (int i = 0; i < 10; ++i) sim.step();
+  ASSERT_EQ(sim.stats().active_contacts, 0u);
+  const double speed = 0.01 * r / (5.0 * c.time_step_s);
+  sim.set_velocity(1, Vec3(-speed, 0, 0));
+  while (sim.bodies().pos[1].x() > 1.98 * r) sim.step();
+  const double overlap = 2.0 * r - (sim.bodies().pos[1].x() - sim.bodies().pos[0].x());
+  ASSERT_GT(overlap, 0.015 * r);
+  const double e_eff = e_pa / (2.0 * (1.0 - nu * nu)), r_eff = 0.5 * r;
+  const double hertz_n = 4.0 / 3.0 * e_eff * std::sqrt(r_eff) * std::pow(overlap, 1.5);
+  EXPECT_EQ(sim.stats().active_contacts, 1u);
+  EXPECT_NEAR(-sim.bodies().force[0].x(), hertz_n, 1e-9 * hertz_n);
+}

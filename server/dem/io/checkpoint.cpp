@@ -13,8 +13,9 @@ namespace snowpile::dem {
 namespace {
 
 // The last byte is the format version: 2 added the JKR warm start to the contact
-// history. A file of another version is not an error: the run starts over.
-constexpr char kMagic[8] = {'S', 'N', 'O', 'W', 'C', 'K', 'P', '2'};
+// history, 3 the neighbor list's fixed spheres. A file of another version is not
+// an error: the run starts over.
+constexpr char kMagic[8] = {'S', 'N', 'O', 'W', 'C', 'K', 'P', '3'};
 
 void write_all(int fd, const std::string& bytes, const std::string& path) {
   size_t done = 0;

@@ -19,13 +19,16 @@ class VerletList {
   void set_skin(double skin_m) { skin_m_ = skin_m; }
   double skin_m() const { return skin_m_; }
 
-  /// True when some sphere moved more than skin/2 since the last build (or the
-  /// sphere count changed). `threads` > 1 splits the scan (worth it for thousands).
+  /// True when some sphere moved more than skin/2 since the last build, a sphere
+  /// built as fixed moved at all, or the sphere count changed. `threads` > 1 splits
+  /// the scan (worth it for thousands).
   bool needs_rebuild(const Spheres& spheres, int threads = 1) const;
 
   /// Rebuilds the pair list in O(N) with a cell grid; pairs inside one body are
-  /// left out. History of pairs that stay neighbors is kept.
-  void rebuild(const Spheres& spheres);
+  /// left out, and so are pairs of two spheres marked `fixed` (empty: none), which
+  /// are at rest and so cannot meet while they stay so (a fixed sphere that moves
+  /// calls for a rebuild). History of pairs that stay neighbors is kept.
+  void rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed = {});
 
   /// Renumbers spheres (removed ones, or a new order): `new_index[old]` is the new
   /// index or UINT32_MAX for a removed sphere. History of kept pairs is kept, seen
@@ -61,6 +64,7 @@ class VerletList {
   std::vector<contact::ContactState> states_;
   std::vector<uint8_t> holds_;  // states_[k].active, one byte a pair
   std::vector<Vec3> built_pos_;
+  std::vector<uint8_t> built_fixed_;  // the `fixed` of the last build (empty: none)
   uint64_t builds_ = 0;
   // Scratch reused between builds.
   std::vector<uint32_t> cell_start_, cell_of_, sorted_;
