@@ -185,7 +185,7 @@ void Simulation::rebuild_neighbors() {
   const uint32_t reorder_every = config_.reorder_interval_builds;
   if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
   // Spheres of driven bodies at rest never move: a pair of two of them (the fixed
-  // grains of a platform, 600 of the small pile's 2,100 listed pairs a step) can
+  // grains of a platform, 546 of the small pile's 2,085 listed pairs a step) can
   // never meet, so it is not listed and not checked every step.
   const size_t ns = spheres_.size();
   fixed_sphere_.assign(ns, 0);
