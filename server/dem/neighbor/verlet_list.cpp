@@ -9,11 +9,10 @@ bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
   if (built_pos_.size() != spheres.size()) return true;
   const double limit2 = 0.25 * skin_m_ * skin_m_;
   const size_t n = spheres.size();
-  const bool any_fixed = !built_fixed_.empty();
-  // A fixed sphere's pairs with the other fixed ones are not listed: any move of it counts.
+  // A fixed sphere's pairs with the other fixed ones are not listed: any move of it
+  // counts. Without a branch: the check is 2% of the small pile.
   auto moved_too_far = [&](size_t i) {
-    const double limit = any_fixed && built_fixed_[i] ? 0.0 : limit2;
-    return (spheres.pos[i] - built_pos_[i]).squaredNorm() > limit;
+    return (spheres.pos[i] - built_pos_[i]).squaredNorm() > limit2 * (1 - built_fixed_[i]);
   };
   if (threads <= 1) {  // no one-thread region: its barrier is a system call (dem/parallel.h)
     for (size_t i = 0; i < n; ++i) {
@@ -36,7 +35,11 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
   new_partners_.clear();
   new_states_.clear();
   built_pos_ = spheres.pos;
-  built_fixed_ = fixed;
+  if (fixed.empty()) {
+    built_fixed_.assign(n, 0);
+  } else {
+    built_fixed_ = fixed;
+  }
   if (n == 0) {
     offsets_.swap(new_offsets_);
     partners_.clear();
@@ -87,10 +90,10 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
                                         {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
                                         {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
   found_pairs_.clear();
-  const bool any_fixed = !fixed.empty();
-  auto consider = [&](uint32_t i, uint32_t j) {
+  // Inlined: out of line, the calls were half the rebuild's time.
+  auto consider = [&](uint32_t i, uint32_t j) __attribute__((always_inline)) {
     if (spheres.body[j] == spheres.body[i]) return;
-    if (any_fixed && fixed[i] && fixed[j]) return;
+    if (built_fixed_[i] && built_fixed_[j]) return;
     const double cut = spheres.radius[i] + spheres.radius[j] + skin_m_;
     if ((spheres.pos[j] - spheres.pos[i]).squaredNorm() < cut * cut) {
       found_pairs_.emplace_back(std::min(i, j), std::max(i, j));
@@ -211,7 +214,7 @@ void VerletList::save_state(StateWriter& out) const {
 
 void VerletList::load_state(StateReader& in) {
   in(skin_m_, offsets_, partners_, states_, built_pos_, built_fixed_, builds_);
-  if (!built_fixed_.empty() && built_fixed_.size() != built_pos_.size()) {
+  if (built_fixed_.size() != built_pos_.size()) {
     throw CheckpointError("checkpoint is corrupt: the neighbor list's fixed spheres differ in length");
   }
   note_contacts_from_states();

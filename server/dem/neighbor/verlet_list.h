@@ -64,7 +64,7 @@ class VerletList {
   std::vector<contact::ContactState> states_;
   std::vector<uint8_t> holds_;  // states_[k].active, one byte a pair
   std::vector<Vec3> built_pos_;
-  std::vector<uint8_t> built_fixed_;  // the `fixed` of the last build (empty: none)
+  std::vector<uint8_t> built_fixed_;  // the `fixed` of the last build, a byte a sphere
   uint64_t builds_ = 0;
   // Scratch reused between builds.
   std::vector<uint32_t> cell_start_, cell_of_, sorted_;
