@@ -120,3 +120,26 @@ TEST(VerletList, PairsOfTwoFixedSpheresAreLeftOutAndAFixedSphereThatMovesCallsFo
   list.rebuild(touching_row(3, r));  // none fixed: every pair
   EXPECT_EQ(list.pair_count(), 2u);
 }
+
+// The fixed flags follow their spheres through a renumbering: reversed, the old
+// sphere 2 (free) becomes 0 and the fixed ones 1 and 2; after a removal the list
+// still saves and loads (its flags and built positions the same length).
+TEST(VerletList, FixedFlagsFollowTheirSpheresThroughARemap) {
+  const double r = 1e-4;
+  VerletList list(0.1 * r);
+  Spheres s = touching_row(3, r);
+  list.rebuild(s, {1, 1, 0});
+  list.remap({2, 1, 0}, 3);
+  std::swap(s.pos[0], s.pos[2]);
+  s.pos[0].x() += 0.04 * r;  // the free sphere, now first
+  EXPECT_FALSE(list.needs_rebuild(s));
+  s.pos[2].x() += 1e-6 * r;  // a fixed one, now last
+  EXPECT_TRUE(list.needs_rebuild(s));
+  list.remap({0, UINT32_MAX, 1}, 2);
+  StateWriter out;
+  list.save_state(out);
+  VerletList loaded_list;
+  StateReader in(out.bytes());
+  EXPECT_NO_THROW(loaded_list.load_state(in));
+  EXPECT_EQ(loaded_list.pair_count(), list.pair_count());
+}

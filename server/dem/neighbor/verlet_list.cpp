@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace snowpile::dem {
 
@@ -35,6 +37,10 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
   new_partners_.clear();
   new_states_.clear();
   built_pos_ = spheres.pos;
+  if (!fixed.empty() && fixed.size() != n) {
+    throw std::invalid_argument("VerletList::rebuild: " + std::to_string(fixed.size()) + " fixed flags for " +
+                                std::to_string(n) + " spheres");
+  }
   if (fixed.empty()) {
     built_fixed_.assign(n, 0);
   } else {
@@ -202,10 +208,14 @@ void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count)
   states_.swap(new_states_);
   note_contacts_from_states();
   std::vector<Vec3> pos(new_count, Vec3::Zero());
+  std::vector<uint8_t> fixed(new_count, 0);
   for (size_t i = 0; i < new_index.size() && i < built_pos_.size(); ++i) {
-    if (new_index[i] != UINT32_MAX) pos[new_index[i]] = built_pos_[i];
+    if (new_index[i] == UINT32_MAX) continue;
+    pos[new_index[i]] = built_pos_[i];
+    fixed[new_index[i]] = built_fixed_[i];
   }
   built_pos_.swap(pos);
+  built_fixed_.swap(fixed);
 }
 
 void VerletList::save_state(StateWriter& out) const {
