@@ -52,6 +52,53 @@ constexpr size_t kParallelBodies = 4096;
 constexpr uint64_t kFrequentRebuildSteps = 40;
 constexpr uint64_t kRareRebuildSteps = 400;
 
+// The body arrays a kick reads and writes, their addresses in locals: Eigen
+// stores through types that may alias anything, so the vectors' own pointers
+// were reloaded after every store (perf annotate, docs/performance.md, seventh
+// profile round). Valid until bodies are added, removed or reordered.
+struct KickArrays {
+  explicit KickArrays(Bodies& b)
+      : pos(b.pos.data()),
+        vel(b.vel.data()),
+        omega(b.omega.data()),
+        ang_mom(b.ang_mom.data()),
+        force(b.force.data()),
+        torque(b.torque.data()),
+        inv_mass(b.inv_mass.data()),
+        inv_inertia(b.inv_inertia.data()),
+        motion(b.motion.data()),
+        sphere_count(b.sphere_count.data()) {}
+  Vec3* pos;
+  Vec3* vel;
+  Vec3* omega;
+  Vec3* ang_mom;
+  const Vec3* force;
+  const Vec3* torque;
+  const double* inv_mass;
+  const double* inv_inertia;
+  const Motion* motion;
+  const uint32_t* sphere_count;
+};
+
+
+// Half a kick of velocity Verlet: v + dt/2 F/m, L + dt/2 T, and the spin of that
+// L. The second kick keeps it; synchronized Verlet's dashpots see it as the
+// estimate of the full-step velocities (SimulationConfig).
+struct HalfKick {
+  Vec3 vel, ang_mom, omega;
+};
+HalfKick half_kick(const KickArrays& a, const Bodies& bodies, size_t b, double dt) {
+  HalfKick k;
+  k.vel = a.vel[b] + (0.5 * dt * a.inv_mass[b]) * a.force[b];
+  k.ang_mom = a.ang_mom[b] + 0.5 * dt * a.torque[b];
+  if (a.sphere_count[b] > 1) {
+    k.omega = angular_velocity(bodies.orientation[b], k.ang_mom, bodies.inertia[b]);
+  } else {
+    k.omega = a.inv_inertia[b] * k.ang_mom;
+  }
+  return k;
+}
+
 // Spreads the low 21 bits of x to every third bit (a Morton code's one axis).
 uint64_t spread_bits_3(uint64_t x) {
   x &= 0x1fffff;
@@ -239,14 +286,18 @@ void Simulation::compute_forces() {
   if (estimate) {
     vel_est_.resize(nb);
     omega_est_.resize(nb);
-    parallel_for(nb, body_threads(), [&](size_t b) {
-      vel_est_[b] = bodies_.vel[b];
-      omega_est_[b] = bodies_.omega[b];
-      if (bodies_.motion[b] != Motion::kDynamic) return;
-      vel_est_[b] += (0.5 * dt * bodies_.inv_mass[b]) * bodies_.force[b];
-      const Vec3 l = bodies_.ang_mom[b] + 0.5 * dt * bodies_.torque[b];
-      omega_est_[b] = bodies_.is_clump(b) ? angular_velocity(bodies_.orientation[b], l, bodies_.inertia[b])
-                                          : Vec3(bodies_.inv_inertia[b] * l);
+    const KickArrays now(bodies_);
+    Vec3* const vel_est = vel_est_.data();
+    Vec3* const omega_est = omega_est_.data();
+    parallel_for(nb, body_threads(), [=, this](size_t b) {
+      if (now.motion[b] != Motion::kDynamic) {
+        vel_est[b] = now.vel[b];
+        omega_est[b] = now.omega[b];
+        return;
+      }
+      const HalfKick k = half_kick(now, bodies_, b, dt);
+      vel_est[b] = k.vel;
+      omega_est[b] = k.omega;
     });
   }
   const std::vector<Vec3>& vel_seen = estimate ? vel_est_ : bodies_.vel;
@@ -684,38 +735,6 @@ void Simulation::adapt_skin() {
   neighbors_.set_skin(std::clamp(skin, 0.2 * r_min, 1.2 * r_min));
 }
 
-namespace {
-
-// The body arrays a kick reads and writes, their addresses in locals: Eigen
-// stores through types that may alias anything, so the vectors' own pointers
-// were reloaded after every store (perf annotate, docs/performance.md, seventh
-// profile round). Valid until bodies are added, removed or reordered.
-struct KickArrays {
-  explicit KickArrays(Bodies& b)
-      : pos(b.pos.data()),
-        vel(b.vel.data()),
-        omega(b.omega.data()),
-        ang_mom(b.ang_mom.data()),
-        force(b.force.data()),
-        torque(b.torque.data()),
-        inv_mass(b.inv_mass.data()),
-        inv_inertia(b.inv_inertia.data()),
-        motion(b.motion.data()),
-        sphere_count(b.sphere_count.data()) {}
-  Vec3* pos;
-  Vec3* vel;
-  Vec3* omega;
-  Vec3* ang_mom;
-  const Vec3* force;
-  const Vec3* torque;
-  const double* inv_mass;
-  const double* inv_inertia;
-  const Motion* motion;
-  const uint32_t* sphere_count;
-};
-
-}  // namespace
-
 void Simulation::step() {
   const double dt = config_.time_step_s;
   if (neighbors_.skin_m() <= 0.0) {
@@ -765,13 +784,10 @@ void Simulation::step() {
   const KickArrays kick(bodies_);
   parallel_for(nb, body_threads(), [=, this](size_t b) {
     if (kick.motion[b] != Motion::kDynamic) return;
-    kick.vel[b] += (0.5 * dt * kick.inv_mass[b]) * kick.force[b];
-    kick.ang_mom[b] += 0.5 * dt * kick.torque[b];
-    if (kick.sphere_count[b] > 1) {
-      kick.omega[b] = angular_velocity(bodies_.orientation[b], kick.ang_mom[b], bodies_.inertia[b]);
-    } else {
-      kick.omega[b] = kick.inv_inertia[b] * kick.ang_mom[b];
-    }
+    const HalfKick k = half_kick(kick, bodies_, b, dt);
+    kick.vel[b] = k.vel;
+    kick.ang_mom[b] = k.ang_mom;
+    kick.omega[b] = k.omega;
   });
   ++stats_.steps;
   stats_.simulated_time_s += dt;

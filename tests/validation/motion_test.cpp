@@ -256,5 +256,6 @@ TEST(NeighborList, ADrivenSphereSetMovingMeetsAFixedOneWithTheHertzForce) {
   const double e_eff = e_pa / (2.0 * (1.0 - nu * nu)), r_eff = 0.5 * r;
   const double hertz_n = 4.0 / 3.0 * e_eff * std::sqrt(r_eff) * std::pow(overlap, 1.5);
   EXPECT_EQ(sim.stats().active_contacts, 1u);
-  EXPECT_NEAR(-sim.bodies().force[0].x(), hertz_n, 1e-9 * hertz_n);
+  // Round-off only: measured 2e-16 relative.
+  EXPECT_NEAR(-sim.bodies().force[0].x(), hertz_n, 1e-12 * hertz_n);
 }
