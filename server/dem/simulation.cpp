@@ -52,6 +52,16 @@ constexpr size_t kParallelBodies = 4096;
 constexpr uint64_t kFrequentRebuildSteps = 40;
 constexpr uint64_t kRareRebuildSteps = 400;
 
+// A sphere's reach in the neighbor list: how far it goes in this many steps at its
+// speed at a build, and at least this many of the smallest radius (half the
+// narrowest skin).
+constexpr double kReachSteps = 200;
+constexpr double kReachFloorRadii = 0.1;
+
+// Up to this many spheres added since the last build are listed against every
+// sphere (VerletList::append, O(N) each) instead of by a rebuild.
+constexpr size_t kSpheresListedOnTheirOwn = 32;
+
 // The body arrays a kick reads and writes, their addresses in locals: Eigen
 // stores through types that may alias anything, so the vectors' own pointers
 // were reloaded after every store (perf annotate, docs/performance.md, seventh
@@ -228,19 +238,36 @@ void Simulation::ensure_wall_states() {
   if (wall_states_.size() < need) wall_states_.resize(need);
 }
 
+void Simulation::describe_spheres_to_list(size_t first) {
+  const size_t ns = spheres_.size();
+  fixed_sphere_.resize(ns - first);
+  reach_m_.resize(ns - first);
+  // Each sphere's reach: the distance it covers in kReachSteps at its present
+  // speed (a clump's sphere adds its spin about the centre) and under gravity, at
+  // least kReachFloorRadii of the smallest radius. Grains at rest in a pile then
+  // list only the grains within a fifth of a radius, while the falling ones keep
+  // the whole skin (docs/performance.md, eighth profile round).
+  const double horizon_s = kReachSteps * config_.time_step_s;
+  const double fall_m = 0.5 * config_.gravity_m_s2.norm() * horizon_s * horizon_s;
+  const double floor_m = kReachFloorRadii * smallest_radius_m();
+  for (size_t i = first; i < ns; ++i) {
+    const uint32_t b = spheres_.body[i];
+    // Spheres of driven bodies at rest never move: a pair of two of them (the
+    // fixed grains of a platform, 546 of the small pile's 2,085 listed pairs a
+    // step) can never meet, so it is not listed and not checked every step.
+    fixed_sphere_[i - first] = bodies_.motion[b] == Motion::kKinematic && bodies_.vel[b] == Vec3::Zero();
+    const double lever_m = (spheres_.pos[i] - bodies_.pos[b]).norm();
+    const double speed_m_s = bodies_.vel[b].norm() + bodies_.omega[b].norm() * lever_m;
+    reach_m_[i - first] = std::max(floor_m, speed_m_s * horizon_s + fall_m);
+  }
+}
+
 void Simulation::rebuild_neighbors() {
   const uint32_t reorder_every = config_.reorder_interval_builds;
   if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
-  // Spheres of driven bodies at rest never move: a pair of two of them (the fixed
-  // grains of a platform, 546 of the small pile's 2,085 listed pairs a step) can
-  // never meet, so it is not listed and not checked every step.
+  describe_spheres_to_list(0);
+  neighbors_.rebuild(spheres_, fixed_sphere_, reach_m_);
   const size_t ns = spheres_.size();
-  fixed_sphere_.assign(ns, 0);
-  for (size_t i = 0; i < ns; ++i) {
-    const uint32_t b = spheres_.body[i];
-    fixed_sphere_[i] = bodies_.motion[b] == Motion::kKinematic && bodies_.vel[b] == Vec3::Zero();
-  }
-  neighbors_.rebuild(spheres_, fixed_sphere_);
   ensure_wall_states();
   const size_t nw = walls_.size();
   const double skin = neighbors_.skin_m();
@@ -773,6 +800,13 @@ void Simulation::step() {
   });
   update_sphere_positions();
   ++steps_since_rebuild_;
+  // A few spheres poured in since the last build are listed on their own; a
+  // rebuild for each grain a pour adds was two thirds of the small pile's builds.
+  const size_t listed = neighbors_.sphere_count();
+  if (listed > 0 && spheres_.size() > listed && spheres_.size() - listed <= kSpheresListedOnTheirOwn) {
+    describe_spheres_to_list(listed);
+    neighbors_.append(spheres_, fixed_sphere_, reach_m_);
+  }
   if (neighbors_.needs_rebuild(spheres_, body_threads())) {
     adapt_skin();
     rebuild_neighbors();

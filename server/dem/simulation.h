@@ -157,6 +157,9 @@ class Simulation {
   int body_threads() const;
   double smallest_radius_m() const;  // of the spheres; infinity with none
   void adapt_skin();
+  /// Fills fixed_sphere_ and reach_m_ for the spheres from `first` on, as the
+  /// neighbor list's rebuild and append read them.
+  void describe_spheres_to_list(size_t first);
   void update_sphere_positions();
   void compute_forces();
   void check_energy();
@@ -194,7 +197,9 @@ class Simulation {
   /// (a wall's distance changes no faster than the sphere moves, at most half the
   /// skin). 1 when unknown (added since, or restored from a checkpoint).
   std::vector<uint8_t> may_touch_wall_;
-  std::vector<uint8_t> fixed_sphere_;  // scratch of a build: a driven body at rest
+  // Scratch of a build or an append: a driven body at rest, each sphere's reach.
+  std::vector<uint8_t> fixed_sphere_;
+  std::vector<double> reach_m_;
   std::vector<Vec3> vel_est_, omega_est_;
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;  // zero between force passes
   struct ThreadForcePass {  // what one thread of a force pass leaves for the others and for after it

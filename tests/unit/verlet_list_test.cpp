@@ -3,6 +3,8 @@
 // first turns the pair's history to that sphere (the springs change sign).
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include "server/dem/neighbor/verlet_list.h"
 
 using namespace snowpile::dem;
@@ -119,6 +121,67 @@ TEST(VerletList, PairsOfTwoFixedSpheresAreLeftOutAndAFixedSphereThatMovesCallsFo
   EXPECT_TRUE(list.needs_rebuild(s));
   list.rebuild(touching_row(3, r));  // none fixed: every pair
   EXPECT_EQ(list.pair_count(), 2u);
+}
+
+// Each sphere its own reach h: a pair is listed within r_i + r_j + h_i + h_j, and
+// a sphere may move its own reach before the list must be rebuilt. Spheres 0, 1
+// and 2 in a row, 0.3 r and 0.4 r apart, reaching 0.05 r, 0.3 r and 0.05 r: (0,1)
+// is listed (0.3 < 0.35), (1,2) is not (0.4 > 0.35). A reach past half the skin
+// is cut to it, since the cells are a skin wide.
+TEST(VerletList, EachSphereListsThePairsWithinBothReachesAndMayMoveItsOwn) {
+  const double r = 1e-4;
+  VerletList list(1.0 * r);
+  Spheres s = touching_row(3, r);
+  s.pos[1].x() = 2.3 * r;
+  s.pos[2].x() = 4.7 * r;
+  list.rebuild(s, {}, {0.05 * r, 0.3 * r, 0.05 * r});
+  ASSERT_EQ(list.pair_count(), 1u);
+  EXPECT_EQ(list.partner(list.begin(0)), 1u);
+  Spheres moved = s;
+  moved.pos[1].x() += 0.29 * r;
+  moved.pos[0].x() -= 0.04 * r;
+  EXPECT_FALSE(list.needs_rebuild(moved));
+  moved.pos[2].x() += 0.06 * r;  // past its own reach
+  EXPECT_TRUE(list.needs_rebuild(moved));
+  list.rebuild(s, {}, {0.05 * r, 5.0 * r, 0.05 * r});  // cut to 0.5 r: (1,2) too
+  EXPECT_EQ(list.pair_count(), 2u);
+  moved = s;
+  moved.pos[1].x() += 0.51 * r;
+  EXPECT_TRUE(list.needs_rebuild(moved));
+  EXPECT_THROW(list.rebuild(s, {}, {0.1 * r}), std::invalid_argument);
+}
+
+// Spheres added after a build are listed on their own: a new sphere 4 (reach
+// 0.3 r), 0.3 r from touching sphere 2 (reach 0.05 r), becomes 2's partner after
+// its old one, 3; sphere 3, 0.5 r from touching 4, does not. The old pairs keep
+// their history and the old spheres their built positions: sphere 0, moved
+// 0.04 r before the append, calls for a rebuild 0.02 r later.
+TEST(VerletList, SpheresAddedAfterABuildAreListedWithoutARebuild) {
+  const double r = 1e-4;
+  VerletList list(1.0 * r);
+  Spheres s = touching_row(4, r);
+  list.rebuild(s, {}, {0.05 * r, 0.05 * r, 0.05 * r, 0.05 * r});
+  ASSERT_EQ(list.pair_count(), 3u);
+  list.state(list.begin(2)) = loaded(1e-7);  // (2,3)
+  s.pos[0].x() += 0.04 * r;
+  s.pos.emplace_back(s.pos[2] + Vec3(0, 2.3 * r, 0));
+  s.offset.push_back(Vec3::Zero());
+  s.radius.push_back(r);
+  s.body.push_back(4);
+  s.material.push_back(0);
+  EXPECT_TRUE(list.needs_rebuild(s));  // a sphere unknown to the list
+  list.append(s, {0}, {0.3 * r});
+  ASSERT_EQ(list.sphere_count(), 5u);
+  ASSERT_EQ(list.pair_count(), 4u);
+  ASSERT_EQ(list.end(2) - list.begin(2), 2u);
+  EXPECT_EQ(list.partner(list.begin(2)), 3u);
+  EXPECT_EQ(list.partner(list.begin(2) + 1), 4u);
+  EXPECT_EQ(list.state(list.begin(2)).tangential_spring_m, loaded(1e-7).tangential_spring_m);
+  EXPECT_FALSE(list.state(list.begin(2) + 1).active);
+  EXPECT_FALSE(list.needs_rebuild(s));
+  s.pos[0].x() += 0.02 * r;  // 0.06 r from where it was built
+  EXPECT_TRUE(list.needs_rebuild(s));
+  EXPECT_THROW(list.append(s, {0, 0}, {0.1 * r, 0.1 * r}), std::invalid_argument);
 }
 
 // The fixed flags follow their spheres through a renumbering: reversed, the old

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <optional>
+#include <random>
 
 #include "server/dem/contact/jkr_adhesion.h"
 #include "server/dem/simulation.h"
@@ -258,4 +259,142 @@ TEST(NeighborList, ADrivenSphereSetMovingMeetsAFixedOneWithTheHertzForce) {
   EXPECT_EQ(sim.stats().active_contacts, 1u);
   // Round-off only: measured 2e-16 relative.
   EXPECT_NEAR(-sim.bodies().force[0].x(), hertz_n, 1e-12 * hertz_n);
+}
+
+// Each sphere reaches only as far as its speed takes it between rebuilds
+// (Simulation::rebuild_neighbors): a bed at rest lists its grains within a fifth
+// of a radius, while the grains thrown at it list everything within the skin. No
+// contact may be missed for that. A bed of 8 x 8 x 2 grains a quarter of a radius
+// apart (farther than two resting reaches: those pairs are not listed), hit by 60
+// grains at 0.03 to 0.3 m/s, half of them added during the run, each step against
+// every pair's overlap counted here by brute force. Hertz without adhesion, so a contact is active exactly while the
+// spheres overlap; no gravity, so the bed waits at rest until it is struck.
+TEST(NeighborList, ReachesThatFollowEachSpheresSpeedMissNoContactOfGrainsThrownAtABed) {
+  SimulationConfig c;
+  c.gravity_m_s2 = Vec3::Zero();
+  c.energy_check_interval_steps = 0;
+  const double r = 100e-6, e_pa = 9.7e9 * 1e-3, nu = 0.31;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, e_pa, nu);
+  c.neighbor_skin_m = 1.2 * r;  // reaches up to 0.6 r, six times a resting one
+  InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
+  table.set(0, 0, {0.0, 0.3, 0.0, 0.5});
+  Simulation sim(c, table);
+  const double pitch = 2.25 * r;
+  for (int x = 0; x < 8; ++x) {
+    for (int y = 0; y < 8; ++y) {
+      for (int z = 0; z < 2; ++z) sim.add_sphere(Vec3(x, y, z) * pitch, Vec3::Zero(), r, 0);
+    }
+  }
+  // Thrown grains on a lattice 3 r apart, jittered by up to 0.4 r: none touch yet.
+  // The lower 30 are there from the start; the upper 30 come in one at a time
+  // while the others fly, as a pour adds its grains (Simulation::step lists them
+  // on their own, VerletList::append), each once its place is clear.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> jitter(-0.4 * r, 0.4 * r), unit(0.0, 1.0);
+  std::vector<std::pair<Vec3, Vec3>> later;
+  for (int x = 0; x < 6; ++x) {
+    for (int y = 0; y < 5; ++y) {
+      for (int z = 0; z < 2; ++z) {
+        const Vec3 at(3.0 * r * x + jitter(rng), 3.0 * r * y + jitter(rng), pitch + 2.5 * r + 3.0 * r * z);
+        const double speed_m_s = 0.03 * std::pow(10.0, unit(rng));  // 0.03 to 0.3 m/s
+        const Vec3 heading = Vec3(unit(rng) - 0.5, unit(rng) - 0.5, -1.0).normalized();
+        if (z == 0) {
+          sim.add_sphere(at, speed_m_s * heading, r, 0);
+        } else {
+          later.emplace_back(at, speed_m_s * heading);
+        }
+      }
+    }
+  }
+  auto overlapping_pairs = [&] {
+    const auto& pos = sim.bodies().pos;
+    uint32_t count = 0;
+    for (size_t i = 0; i < pos.size(); ++i) {
+      for (size_t j = i + 1; j < pos.size(); ++j) count += (pos[i] - pos[j]).squaredNorm() < 4.0 * r * r;
+    }
+    return count;
+  };
+  auto clear = [&](const Vec3& at) {
+    for (const Vec3& p : sim.bodies().pos) {
+      if ((p - at).squaredNorm() < 2.1 * 2.1 * r * r) return false;
+    }
+    return true;
+  };
+  uint64_t contact_steps = 0;
+  size_t bed_grains_struck = 0, added_later = 0;
+  for (int step = 0; step < 4000; ++step) {
+    if (step % 20 == 0 && added_later < later.size() && clear(later[added_later].first)) {
+      sim.add_sphere(later[added_later].first, later[added_later].second, r, 0);
+      ++added_later;
+    }
+    sim.step();
+    const uint32_t expected = overlapping_pairs();
+    ASSERT_EQ(sim.stats().active_contacts, expected) << "step " << step;
+    contact_steps += expected;
+  }
+  EXPECT_EQ(added_later, later.size());
+  for (size_t b = 0; b < 128; ++b) bed_grains_struck += sim.bodies().vel[b].norm() > 1e-3;
+  // The scene did what it is for: contacts, and bed grains set moving.
+  EXPECT_GT(contact_steps, 1000u);
+  EXPECT_GT(bed_grains_struck, 10u);
+}
+
+// The case the reach is for, in one line: grain A at 0.1 m/s strikes grain B at
+// rest, and B, 0.25 r short of grain C, is sent on to C. At the last build B was at
+// rest, so it reached a tenth of a radius and (B,C) was not listed; a skin of
+// 1.2 r would let a sphere go 0.6 r before a rebuild. B must call for a rebuild
+// once it has moved its own reach, and then meet C with its contact counted, as
+// the brute-force overlap says, every step until C is on its way.
+TEST(NeighborList, AGrainStruckFromRestCallsForARebuildOnceItHasMovedItsOwnReach) {
+  SimulationConfig c;
+  c.gravity_m_s2 = Vec3::Zero();
+  c.energy_check_interval_steps = 0;
+  const double r = 100e-6, e_pa = 9.7e9 * 1e-3, nu = 0.31;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, e_pa, nu);
+  c.neighbor_skin_m = 1.2 * r;
+  InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
+  table.set(0, 0, {0.0, 0.3, 0.0, 0.5});
+  Simulation sim(c, table);
+  const uint32_t a = sim.add_sphere(Vec3(-2.05 * r, 0, 0), Vec3(0.1, 0, 0), r, 0);
+  const uint32_t b = sim.add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0);
+  const uint32_t cc = sim.add_sphere(Vec3(2.25 * r, 0, 0), Vec3::Zero(), r, 0);
+  auto touching = [&](uint32_t i, uint32_t j) {
+    return (sim.bodies().pos[i] - sim.bodies().pos[j]).squaredNorm() < 4.0 * r * r;
+  };
+  bool c_struck = false;
+  for (int step = 0; step < 3000 && !c_struck; ++step) {
+    sim.step();
+    const uint32_t expected = touching(a, b) + touching(b, cc) + touching(a, cc);
+    ASSERT_EQ(sim.stats().active_contacts, expected) << "step " << step;
+    c_struck = sim.bodies().vel[cc].x() > 0.01;
+  }
+  EXPECT_TRUE(c_struck);
+}
+
+// A grain added next to one at rest, 0.05 r from it and coming at 0.05 m/s, meets
+// it before anything calls for a rebuild: the pair comes from listing the new
+// grain on its own (VerletList::append), and the contact must be counted, as the
+// brute-force overlap says, from the step they touch.
+TEST(NeighborList, AGrainAddedNextToOneAtRestMeetsItWithoutARebuild) {
+  SimulationConfig c;
+  c.gravity_m_s2 = Vec3::Zero();
+  c.energy_check_interval_steps = 0;
+  const double r = 100e-6, e_pa = 9.7e9 * 1e-3, nu = 0.31;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, e_pa, nu);
+  InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
+  table.set(0, 0, {0.0, 0.3, 0.0, 0.5});
+  Simulation sim(c, table);
+  sim.add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0);
+  sim.add_sphere(Vec3(10 * r, 0, 0), Vec3::Zero(), r, 0);
+  for (int i = 0; i < 10; ++i) sim.step();
+  const uint64_t builds_before = sim.stats().neighbor_builds;
+  sim.add_sphere(Vec3(0, 2.05 * r, 0), Vec3(0, -0.05, 0), r, 0);
+  int touching_steps = 0;
+  for (int step = 0; step < 400 && touching_steps < 20; ++step) {
+    sim.step();
+    const bool touching = (sim.bodies().pos[0] - sim.bodies().pos[2]).norm() < 2.0 * r;
+    ASSERT_EQ(sim.stats().active_contacts, touching ? 1u : 0u) << "step " << step;
+    if (touching && touching_steps++ == 0) EXPECT_EQ(sim.stats().neighbor_builds, builds_before);
+  }
+  EXPECT_EQ(touching_steps, 20);
 }

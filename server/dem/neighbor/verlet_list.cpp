@@ -9,12 +9,11 @@ namespace snowpile::dem {
 
 bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
   if (built_pos_.size() != spheres.size()) return true;
-  const double limit2 = 0.25 * skin_m_ * skin_m_;
   const size_t n = spheres.size();
-  // A fixed sphere's pairs with the other fixed ones are not listed: any move of it
-  // counts. Without a branch: the check is 2% of the small pile.
+  // A fixed sphere's reach is 0: its pairs with the other fixed ones are not
+  // listed, so any move of it counts.
   auto moved_too_far = [&](size_t i) {
-    return (spheres.pos[i] - built_pos_[i]).squaredNorm() > limit2 * (1 - built_fixed_[i]);
+    return (spheres.pos[i] - built_pos_[i]).squaredNorm() > built_reach_[i] * built_reach_[i];
   };
   if (threads <= 1) {  // no one-thread region: its barrier is a system call (dem/parallel.h)
     for (size_t i = 0; i < n; ++i) {
@@ -30,21 +29,28 @@ bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
   return moved;
 }
 
-void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed) {
+void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed,
+                         const std::vector<double>& reach_m) {
   const size_t n = spheres.size();
+  auto check_length = [n](size_t length, const char* what) {
+    if (length != 0 && length != n) {
+      throw std::invalid_argument("VerletList::rebuild: " + std::to_string(length) + " " + what + " for " +
+                                  std::to_string(n) + " spheres");
+    }
+  };
+  check_length(fixed.size(), "fixed flags");
+  check_length(reach_m.size(), "reaches");
   ++builds_;
   new_offsets_.assign(n + 1, 0);
   new_partners_.clear();
   new_states_.clear();
   built_pos_ = spheres.pos;
-  if (!fixed.empty() && fixed.size() != n) {
-    throw std::invalid_argument("VerletList::rebuild: " + std::to_string(fixed.size()) + " fixed flags for " +
-                                std::to_string(n) + " spheres");
-  }
-  if (fixed.empty()) {
-    built_fixed_.assign(n, 0);
-  } else {
-    built_fixed_ = fixed;
+  // The reaches at this build, 0 for a fixed sphere. A reach above skin/2 would
+  // outrun the cells.
+  built_reach_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double h = reach_m.empty() ? 0.5 * skin_m_ : std::min(reach_m[i], 0.5 * skin_m_);
+    built_reach_[i] = !fixed.empty() && fixed[i] ? 0.0 : h;
   }
   if (n == 0) {
     offsets_.swap(new_offsets_);
@@ -99,8 +105,8 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
   // Inlined: out of line, the calls were half the rebuild's time.
   auto consider = [&](uint32_t i, uint32_t j) __attribute__((always_inline)) {
     if (spheres.body[j] == spheres.body[i]) return;
-    if (built_fixed_[i] && built_fixed_[j]) return;
-    const double cut = spheres.radius[i] + spheres.radius[j] + skin_m_;
+    if (built_reach_[i] == 0.0 && built_reach_[j] == 0.0) return;  // two fixed spheres
+    const double cut = spheres.radius[i] + spheres.radius[j] + built_reach_[i] + built_reach_[j];
     if ((spheres.pos[j] - spheres.pos[i]).squaredNorm() < cut * cut) {
       found_pairs_.emplace_back(std::min(i, j), std::max(i, j));
     }
@@ -141,6 +147,59 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
       const uint32_t j = new_partners_[k];
       while (k_old < k_old_end && partners_[k_old] < j) ++k_old;
       new_states_[k] = (k_old < k_old_end && partners_[k_old] == j) ? states_[k_old] : contact::ContactState{};
+    }
+  }
+  offsets_.swap(new_offsets_);
+  partners_.swap(new_partners_);
+  states_.swap(new_states_);
+  note_contacts_from_states();
+}
+
+void VerletList::append(const Spheres& spheres, const std::vector<uint8_t>& fixed,
+                        const std::vector<double>& reach_m) {
+  const size_t old_n = sphere_count(), n = spheres.size();
+  if (n < old_n || fixed.size() != n - old_n || reach_m.size() != n - old_n) {
+    throw std::invalid_argument("VerletList::append: " + std::to_string(n) + " spheres after " +
+                                std::to_string(old_n) + ", with " + std::to_string(fixed.size()) + " fixed flags and " +
+                                std::to_string(reach_m.size()) + " reaches for the new ones");
+  }
+  built_pos_.resize(n);
+  built_reach_.resize(n);
+  for (size_t j = old_n; j < n; ++j) {
+    built_pos_[j] = spheres.pos[j];
+    built_reach_[j] = fixed[j - old_n] ? 0.0 : std::min(reach_m[j - old_n], 0.5 * skin_m_);
+  }
+  const auto& reach = built_reach_;
+  // (i, j) with j new: row i, after its old partners, which are all smaller.
+  found_pairs_.clear();
+  for (size_t j = old_n; j < n; ++j) {
+    for (size_t i = 0; i < j; ++i) {
+      if (spheres.body[i] == spheres.body[j] || (reach[i] == 0.0 && reach[j] == 0.0)) continue;
+      const double cut = spheres.radius[i] + spheres.radius[j] + reach[i] + reach[j];
+      if ((built_pos_[j] - built_pos_[i]).squaredNorm() < cut * cut) {
+        found_pairs_.emplace_back(static_cast<uint32_t>(i), static_cast<uint32_t>(j));
+      }
+    }
+  }
+  std::stable_sort(found_pairs_.begin(), found_pairs_.end());
+  new_offsets_.assign(n + 1, 0);
+  for (size_t i = 0; i < old_n; ++i) new_offsets_[i + 1] = offsets_[i + 1] - offsets_[i];
+  for (const auto& pr : found_pairs_) ++new_offsets_[pr.first + 1];
+  for (size_t i = 0; i < n; ++i) new_offsets_[i + 1] += new_offsets_[i];
+  new_partners_.resize(new_offsets_[n]);
+  new_states_.resize(new_offsets_[n]);
+  size_t next = 0;
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t k = new_offsets_[i];
+    if (i < old_n) {
+      for (uint32_t k_old = offsets_[i]; k_old < offsets_[i + 1]; ++k_old, ++k) {
+        new_partners_[k] = partners_[k_old];
+        new_states_[k] = states_[k_old];
+      }
+    }
+    for (; next < found_pairs_.size() && found_pairs_[next].first == i; ++next, ++k) {
+      new_partners_[k] = found_pairs_[next].second;
+      new_states_[k] = contact::ContactState{};
     }
   }
   offsets_.swap(new_offsets_);
@@ -208,24 +267,24 @@ void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count)
   states_.swap(new_states_);
   note_contacts_from_states();
   std::vector<Vec3> pos(new_count, Vec3::Zero());
-  std::vector<uint8_t> fixed(new_count, 0);
+  std::vector<double> reach(new_count, 0.0);
   for (size_t i = 0; i < new_index.size() && i < built_pos_.size(); ++i) {
     if (new_index[i] == UINT32_MAX) continue;
     pos[new_index[i]] = built_pos_[i];
-    fixed[new_index[i]] = built_fixed_[i];
+    reach[new_index[i]] = built_reach_[i];
   }
   built_pos_.swap(pos);
-  built_fixed_.swap(fixed);
+  built_reach_.swap(reach);
 }
 
 void VerletList::save_state(StateWriter& out) const {
-  out(skin_m_, offsets_, partners_, states_, built_pos_, built_fixed_, builds_);
+  out(skin_m_, offsets_, partners_, states_, built_pos_, built_reach_, builds_);
 }
 
 void VerletList::load_state(StateReader& in) {
-  in(skin_m_, offsets_, partners_, states_, built_pos_, built_fixed_, builds_);
-  if (built_fixed_.size() != built_pos_.size()) {
-    throw CheckpointError("checkpoint is corrupt: the neighbor list's fixed spheres differ in length");
+  in(skin_m_, offsets_, partners_, states_, built_pos_, built_reach_, builds_);
+  if (built_reach_.size() != built_pos_.size()) {
+    throw CheckpointError("checkpoint is corrupt: the neighbor list's reaches differ in length");
   }
   note_contacts_from_states();
 }

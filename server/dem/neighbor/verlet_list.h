@@ -1,7 +1,10 @@
 #pragma once
 /// Neighbor search: a linked-cell grid builds a Verlet list of sphere pairs within
-/// r_i + r_j + skin; the list is rebuilt once any sphere has moved more than half
-/// the skin. Contact history lives in the list and is carried across rebuilds.
+/// r_i + r_j + h_i + h_j, h being each sphere's reach (half the skin unless the
+/// build is told otherwise); the list is rebuilt once any sphere has moved more
+/// than its reach. A pair left out was h_i + h_j or more apart, so it cannot touch
+/// before one of them has. Contact history lives in the list and is carried across
+/// rebuilds.
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -19,16 +22,27 @@ class VerletList {
   void set_skin(double skin_m) { skin_m_ = skin_m; }
   double skin_m() const { return skin_m_; }
 
-  /// True when some sphere moved more than skin/2 since the last build, a sphere
-  /// built as fixed moved at all, or the sphere count changed. `threads` > 1 splits
-  /// the scan (worth it for thousands).
+  /// True when some sphere moved more than its reach since the last build, a
+  /// sphere built as fixed moved at all, or the sphere count changed. `threads` > 1
+  /// splits the scan (worth it for thousands).
   bool needs_rebuild(const Spheres& spheres, int threads = 1) const;
 
   /// Rebuilds the pair list in O(N) with a cell grid; pairs inside one body are
   /// left out, and so are pairs of two spheres marked `fixed` (empty: none), which
-  /// are at rest and so cannot meet while they stay so (a fixed sphere that moves
-  /// calls for a rebuild). History of pairs that stay neighbors is kept.
-  void rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed = {});
+  /// are at rest and so cannot meet while they stay so (a fixed sphere's reach is
+  /// 0: any move calls for a rebuild). `reach_m` gives each sphere its own reach,
+  /// in (0, skin/2] (empty: skin/2 for all), so that grains at rest in a pile need
+  /// not list every grain within the skin that falling ones need. History of pairs
+  /// that stay neighbors is kept.
+  void rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed = {},
+               const std::vector<double>& reach_m = {});
+
+  /// Lists the spheres added since the last build or append (the last
+  /// `spheres.size() - sphere_count()`, `fixed` and `reach_m` holding theirs alone)
+  /// without rebuilding: each new sphere is checked against every sphere, the old
+  /// ones at their built positions, so that a grain poured in costs O(N) and not a
+  /// rebuild. Pairs of old spheres, and every built position, stay as they were.
+  void append(const Spheres& spheres, const std::vector<uint8_t>& fixed, const std::vector<double>& reach_m);
 
   /// Renumbers spheres (removed ones, or a new order): `new_index[old]` is the new
   /// index or UINT32_MAX for a removed sphere. History of kept pairs is kept, seen
@@ -64,7 +78,7 @@ class VerletList {
   std::vector<contact::ContactState> states_;
   std::vector<uint8_t> holds_;  // states_[k].active, one byte a pair
   std::vector<Vec3> built_pos_;
-  std::vector<uint8_t> built_fixed_;  // the `fixed` of the last build, a byte a sphere
+  std::vector<double> built_reach_;  // each sphere's reach at the last build (0: fixed)
   uint64_t builds_ = 0;
   // Scratch reused between builds.
   std::vector<uint32_t> cell_start_, cell_of_, sorted_;
