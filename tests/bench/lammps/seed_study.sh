@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# The small pile's angle in both codes over many seeds (docs/performance.md, "The
+# small pile in both codes"): `compare.sh SEED --angles` for each seed, two at a
+# time by default, both piles measured by `snowpile measure`. Prints one CSV row a
+# seed and then the means, the spread over seeds, and the mean difference with its
+# standard error. Wall times are not kept: runs share the machine.
+#   tests/bench/lammps/seed_study.sh FIRST LAST [JOBS] > study.csv
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+first=${1:?first seed}
+last=${2:?last seed}
+jobs=${3:-2}
+rows=$(mktemp)
+trap 'rm -f "$rows"' EXIT
+
+one_seed() {  # seed -> "seed,snowpile angle,lammps angle,snowpile grains,lammps grains"
+  local out
+  out=$("$here/compare.sh" "$1" --angles 2>&1)
+  awk -v seed="$1" '
+    /^lammps measured by snowpile:.*spheres on the platform/ { lg = $6 }
+    /^lammps measured by snowpile: +angle_of_repose_deg / { la = $NF }
+    /^snowpile measured again:.*spheres on the platform/ { sg = $5 }
+    /^snowpile measured again: +angle_of_repose_deg / { sa = $NF }
+    END { if (sa == "" || la == "") exit 1; print seed "," sa "," la "," sg "," lg }' <<< "$out"
+}
+export -f one_seed
+export here
+echo "seed,snowpile_angle_deg,lammps_angle_deg,snowpile_platform_grains,lammps_platform_grains"
+seq "$first" "$last" | xargs -P "$jobs" -I{} bash -c 'one_seed {}' | sort -t, -k1,1n | tee "$rows"
+python3 - "$rows" <<'PY'
+import statistics as st, sys
+rows = [list(map(float, l.split(","))) for l in open(sys.argv[1]) if l.strip()]
+n = len(rows)
+for name, a, b in (("angle of repose (deg)", 1, 2), ("grains on the platform", 3, 4)):
+    s = [r[a] for r in rows]; l = [r[b] for r in rows]; d = [x - y for x, y in zip(s, l)]
+    print(f"# {name} over {n} seeds: snowpile {st.mean(s):.1f} +- {st.stdev(s):.1f}, "
+          f"LAMMPS {st.mean(l):.1f} +- {st.stdev(l):.1f}, snowpile - LAMMPS {st.mean(d):+.2f} "
+          f"+- {st.stdev(d) / n ** 0.5:.2f} (standard error), snowpile more in {sum(x > 0 for x in d)} of {n}")
+PY
