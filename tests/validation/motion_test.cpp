@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <random>
 
@@ -261,24 +262,34 @@ TEST(NeighborList, ADrivenSphereSetMovingMeetsAFixedOneWithTheHertzForce) {
   EXPECT_NEAR(-sim.bodies().force[0].x(), hertz_n, 1e-12 * hertz_n);
 }
 
+// The neighbor-list scenes below: 100 um ice grains at E/1000, Hertz without
+// adhesion (a contact is active exactly while its spheres overlap), friction 0.3,
+// e = 0.5, no gravity; `skin_m` 0 lets the skin adapt.
+constexpr double kWeightlessGrainRadius = 100e-6;
+std::unique_ptr<Simulation> weightless_hertz_scene(double skin_m = 0.0) {
+  SimulationConfig c;
+  c.gravity_m_s2 = Vec3::Zero();
+  c.energy_check_interval_steps = 0;
+  c.neighbor_skin_m = skin_m;
+  const double e_pa = 9.7e9 * 1e-3, nu = 0.31;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(kWeightlessGrainRadius, 920.0, e_pa, nu);
+  InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
+  table.set(0, 0, {0.0, 0.3, 0.0, 0.5});
+  return std::make_unique<Simulation>(c, table);
+}
+
 // Each sphere reaches only as far as its speed takes it between rebuilds
 // (Simulation::rebuild_neighbors): a bed at rest lists its grains within a fifth
 // of a radius, while the grains thrown at it list everything within the skin. No
 // contact may be missed for that. A bed of 8 x 8 x 2 grains a quarter of a radius
 // apart (farther than two resting reaches: those pairs are not listed), hit by 60
 // grains at 0.03 to 0.3 m/s, half of them added during the run, each step against
-// every pair's overlap counted here by brute force. Hertz without adhesion, so a contact is active exactly while the
-// spheres overlap; no gravity, so the bed waits at rest until it is struck.
+// every pair's overlap counted here by brute force; no gravity, so the bed waits at
+// rest until it is struck.
 TEST(NeighborList, ReachesThatFollowEachSpheresSpeedMissNoContactOfGrainsThrownAtABed) {
-  SimulationConfig c;
-  c.gravity_m_s2 = Vec3::Zero();
-  c.energy_check_interval_steps = 0;
-  const double r = 100e-6, e_pa = 9.7e9 * 1e-3, nu = 0.31;
-  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, e_pa, nu);
-  c.neighbor_skin_m = 1.2 * r;  // reaches up to 0.6 r, six times a resting one
-  InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
-  table.set(0, 0, {0.0, 0.3, 0.0, 0.5});
-  Simulation sim(c, table);
+  const double r = kWeightlessGrainRadius;
+  auto scene = weightless_hertz_scene(1.2 * r);  // reaches up to 0.6 r, six times a resting one
+  Simulation& sim = *scene;
   const double pitch = 2.25 * r;
   for (int x = 0; x < 8; ++x) {
     for (int y = 0; y < 8; ++y) {
@@ -346,15 +357,9 @@ TEST(NeighborList, ReachesThatFollowEachSpheresSpeedMissNoContactOfGrainsThrownA
 // once it has moved its own reach, and then meet C with its contact counted, as
 // the brute-force overlap says, every step until C is on its way.
 TEST(NeighborList, AGrainStruckFromRestCallsForARebuildOnceItHasMovedItsOwnReach) {
-  SimulationConfig c;
-  c.gravity_m_s2 = Vec3::Zero();
-  c.energy_check_interval_steps = 0;
-  const double r = 100e-6, e_pa = 9.7e9 * 1e-3, nu = 0.31;
-  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, e_pa, nu);
-  c.neighbor_skin_m = 1.2 * r;
-  InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
-  table.set(0, 0, {0.0, 0.3, 0.0, 0.5});
-  Simulation sim(c, table);
+  const double r = kWeightlessGrainRadius;
+  auto scene = weightless_hertz_scene(1.2 * r);
+  Simulation& sim = *scene;
   const uint32_t a = sim.add_sphere(Vec3(-2.05 * r, 0, 0), Vec3(0.1, 0, 0), r, 0);
   const uint32_t b = sim.add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0);
   const uint32_t cc = sim.add_sphere(Vec3(2.25 * r, 0, 0), Vec3::Zero(), r, 0);
@@ -376,14 +381,9 @@ TEST(NeighborList, AGrainStruckFromRestCallsForARebuildOnceItHasMovedItsOwnReach
 // grain on its own (VerletList::append), and the contact must be counted, as the
 // brute-force overlap says, from the step they touch.
 TEST(NeighborList, AGrainAddedNextToOneAtRestMeetsItWithoutARebuild) {
-  SimulationConfig c;
-  c.gravity_m_s2 = Vec3::Zero();
-  c.energy_check_interval_steps = 0;
-  const double r = 100e-6, e_pa = 9.7e9 * 1e-3, nu = 0.31;
-  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, e_pa, nu);
-  InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
-  table.set(0, 0, {0.0, 0.3, 0.0, 0.5});
-  Simulation sim(c, table);
+  const double r = kWeightlessGrainRadius;
+  auto scene = weightless_hertz_scene();
+  Simulation& sim = *scene;
   sim.add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0);
   sim.add_sphere(Vec3(10 * r, 0, 0), Vec3::Zero(), r, 0);
   for (int i = 0; i < 10; ++i) sim.step();
@@ -394,7 +394,9 @@ TEST(NeighborList, AGrainAddedNextToOneAtRestMeetsItWithoutARebuild) {
     sim.step();
     const bool touching = (sim.bodies().pos[0] - sim.bodies().pos[2]).norm() < 2.0 * r;
     ASSERT_EQ(sim.stats().active_contacts, touching ? 1u : 0u) << "step " << step;
-    if (touching && touching_steps++ == 0) EXPECT_EQ(sim.stats().neighbor_builds, builds_before);
+    if (touching && touching_steps++ == 0) {
+      EXPECT_EQ(sim.stats().neighbor_builds, builds_before);
+    }
   }
   EXPECT_EQ(touching_steps, 20);
 }
