@@ -7,6 +7,20 @@
 
 namespace snowpile::dem {
 
+namespace {
+
+// The one rule for listing a pair: spheres of two bodies, not both fixed (reach
+// 0), closer than r_i + r_j + h_i + h_j at the positions given.
+__attribute__((always_inline)) inline bool within_reach(const Spheres& spheres, const std::vector<double>& reach,
+                                                        uint32_t i, uint32_t j, const Vec3& pos_i,
+                                                        const Vec3& pos_j) {
+  if (spheres.body[i] == spheres.body[j] || (reach[i] == 0.0 && reach[j] == 0.0)) return false;
+  const double cut = spheres.radius[i] + spheres.radius[j] + reach[i] + reach[j];
+  return (pos_j - pos_i).squaredNorm() < cut * cut;
+}
+
+}  // namespace
+
 bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
   if (built_pos_.size() != spheres.size()) return true;
   const size_t n = spheres.size();
@@ -104,10 +118,7 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
   found_pairs_.clear();
   // Inlined: out of line, the calls were half the rebuild's time.
   auto consider = [&](uint32_t i, uint32_t j) __attribute__((always_inline)) {
-    if (spheres.body[j] == spheres.body[i]) return;
-    if (built_reach_[i] == 0.0 && built_reach_[j] == 0.0) return;  // two fixed spheres
-    const double cut = spheres.radius[i] + spheres.radius[j] + built_reach_[i] + built_reach_[j];
-    if ((spheres.pos[j] - spheres.pos[i]).squaredNorm() < cut * cut) {
+    if (within_reach(spheres, built_reach_, i, j, spheres.pos[i], spheres.pos[j])) {
       found_pairs_.emplace_back(std::min(i, j), std::max(i, j));
     }
   };
@@ -128,6 +139,11 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
       }
     }
   }
+  assemble_rows(n);
+}
+
+void VerletList::assemble_rows(size_t n) {
+  new_offsets_.assign(n + 1, 0);
   // Rows by the smaller index, partners ascending, whatever order the pairs were
   // found in: the same list as before, so forces add up in the same order.
   for (const auto& pr : found_pairs_) ++new_offsets_[pr.first + 1];
@@ -169,43 +185,19 @@ void VerletList::append(const Spheres& spheres, const std::vector<uint8_t>& fixe
     built_pos_[j] = spheres.pos[j];
     built_reach_[j] = fixed[j - old_n] ? 0.0 : std::min(reach_m[j - old_n], 0.5 * skin_m_);
   }
-  const auto& reach = built_reach_;
-  // (i, j) with j new: row i, after its old partners, which are all smaller.
+  // The old pairs as they are, then each new sphere against every sphere.
   found_pairs_.clear();
-  for (size_t j = old_n; j < n; ++j) {
-    for (size_t i = 0; i < j; ++i) {
-      if (spheres.body[i] == spheres.body[j] || (reach[i] == 0.0 && reach[j] == 0.0)) continue;
-      const double cut = spheres.radius[i] + spheres.radius[j] + reach[i] + reach[j];
-      if ((built_pos_[j] - built_pos_[i]).squaredNorm() < cut * cut) {
-        found_pairs_.emplace_back(static_cast<uint32_t>(i), static_cast<uint32_t>(j));
-      }
+  for (size_t i = 0; i < old_n; ++i) {
+    for (uint32_t k = offsets_[i]; k < offsets_[i + 1]; ++k) {
+      found_pairs_.emplace_back(static_cast<uint32_t>(i), partners_[k]);
     }
   }
-  std::stable_sort(found_pairs_.begin(), found_pairs_.end());
-  new_offsets_.assign(n + 1, 0);
-  for (size_t i = 0; i < old_n; ++i) new_offsets_[i + 1] = offsets_[i + 1] - offsets_[i];
-  for (const auto& pr : found_pairs_) ++new_offsets_[pr.first + 1];
-  for (size_t i = 0; i < n; ++i) new_offsets_[i + 1] += new_offsets_[i];
-  new_partners_.resize(new_offsets_[n]);
-  new_states_.resize(new_offsets_[n]);
-  size_t next = 0;
-  for (size_t i = 0; i < n; ++i) {
-    uint32_t k = new_offsets_[i];
-    if (i < old_n) {
-      for (uint32_t k_old = offsets_[i]; k_old < offsets_[i + 1]; ++k_old, ++k) {
-        new_partners_[k] = partners_[k_old];
-        new_states_[k] = states_[k_old];
-      }
-    }
-    for (; next < found_pairs_.size() && found_pairs_[next].first == i; ++next, ++k) {
-      new_partners_[k] = found_pairs_[next].second;
-      new_states_[k] = contact::ContactState{};
+  for (uint32_t j = static_cast<uint32_t>(old_n); j < n; ++j) {
+    for (uint32_t i = 0; i < j; ++i) {
+      if (within_reach(spheres, built_reach_, i, j, built_pos_[i], built_pos_[j])) found_pairs_.emplace_back(i, j);
     }
   }
-  offsets_.swap(new_offsets_);
-  partners_.swap(new_partners_);
-  states_.swap(new_states_);
-  note_contacts_from_states();
+  assemble_rows(n);
 }
 
 void VerletList::split_rows_by_pairs(int parts, std::vector<size_t>& first_row) const {

@@ -72,6 +72,9 @@ class VerletList {
 
  private:
   void note_contacts_from_states();
+  /// The list from found_pairs_ (each pair once, smaller index first, in any
+  /// order) for n spheres, the history of pairs already listed carried over.
+  void assemble_rows(size_t n);
   double skin_m_;
   std::vector<uint32_t> offsets_;   // CSR over sphere i: pairs (i, j > i)
   std::vector<uint32_t> partners_;
