@@ -15,15 +15,24 @@ namespace snowpile::dem {
 
 /// body(i) for every i in [0, n), statically split over `threads` threads.
 /// Flattened: with two call sites gcc kept `body` out of line, a call per index
-/// that reloaded every array's address.
+/// that reloaded every array's address. Each thread calls a copy of `body` of its
+/// own: the caller's closure lives where a store through the arrays it captures
+/// might reach, so gcc reloaded the captured addresses and the time step after
+/// every store; a local copy whose address never escapes it may keep in
+/// registers (3% of the small pile, docs/performance.md, ninth profile round).
 template <class Body>
 [[gnu::flatten]] void parallel_for(size_t n, int threads, const Body& body) {
   if (threads <= 1) {
-    for (size_t i = 0; i < n; ++i) body(i);
+    const Body local = body;
+    for (size_t i = 0; i < n; ++i) local(i);
     return;
   }
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (size_t i = 0; i < n; ++i) body(i);
+#pragma omp parallel num_threads(threads)
+  {
+    const Body local = body;
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < n; ++i) local(i);
+  }
 }
 
 /// team_body(thread_index) on each of `threads` threads of one region.

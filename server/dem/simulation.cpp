@@ -109,6 +109,35 @@ HalfKick half_kick(const KickArrays& a, const Bodies& bodies, size_t b, double d
   return k;
 }
 
+// What placing a body's member spheres reads and writes, addresses in locals as
+// in KickArrays.
+struct MemberSphereArrays {
+  MemberSphereArrays(const Bodies& b, Spheres& s)
+      : body_pos(b.pos.data()),
+        orientation(b.orientation.data()),
+        first_sphere(b.first_sphere.data()),
+        sphere_count(b.sphere_count.data()),
+        offset(s.offset.data()),
+        sphere_pos(s.pos.data()) {}
+  const Vec3* body_pos;
+  const Quat* orientation;
+  const uint32_t* first_sphere;
+  const uint32_t* sphere_count;
+  const Vec3* offset;
+  Vec3* sphere_pos;
+};
+
+void place_member_spheres(const MemberSphereArrays& a, size_t b) {
+  const uint32_t s0 = a.first_sphere[b];
+  if (a.sphere_count[b] == 1) {
+    a.sphere_pos[s0] = a.body_pos[b];
+    return;
+  }
+  for (uint32_t s = s0; s < s0 + a.sphere_count[b]; ++s) {
+    a.sphere_pos[s] = a.body_pos[b] + a.orientation[b] * a.offset[s];
+  }
+}
+
 // Spreads the low 21 bits of x to every third bit (a Morton code's one axis).
 uint64_t spread_bits_3(uint64_t x) {
   x &= 0x1fffff;
@@ -215,22 +244,8 @@ int Simulation::thread_count() const { return config_.threads > 0 ? config_.thre
 int Simulation::body_threads() const { return bodies_.size() >= kParallelBodies ? thread_count() : 1; }
 
 void Simulation::update_sphere_positions() {
-  const size_t nb = bodies_.size();
-  // Addresses in locals, as in the kicks (KickArrays says why).
-  const Vec3* const body_pos = bodies_.pos.data();
-  const uint32_t* const first_sphere = bodies_.first_sphere.data();
-  const uint32_t* const sphere_count = bodies_.sphere_count.data();
-  Vec3* const sphere_pos = spheres_.pos.data();
-  parallel_for(nb, body_threads(), [=, this](size_t b) {
-    const uint32_t s0 = first_sphere[b];
-    if (sphere_count[b] == 1) {
-      sphere_pos[s0] = body_pos[b];
-      return;
-    }
-    for (uint32_t s = s0; s < s0 + sphere_count[b]; ++s) {
-      sphere_pos[s] = body_pos[b] + bodies_.orientation[b] * spheres_.offset[s];
-    }
-  });
+  const MemberSphereArrays members(bodies_, spheres_);
+  parallel_for(bodies_.size(), body_threads(), [=](size_t b) { place_member_spheres(members, b); });
 }
 
 void Simulation::ensure_wall_states() {
@@ -310,7 +325,11 @@ void Simulation::compute_forces() {
   // half-step ones) otherwise.
   const bool estimate = config_.synchronized_verlet && forces_ready_;
   const int threads = thread_count();
-  if (estimate) {
+  // The drift pass leaves the estimate behind unless the bodies were reordered or
+  // changed since.
+  const bool estimate_current = estimate_current_ && vel_est_.size() == nb;
+  estimate_current_ = false;
+  if (estimate && !estimate_current) {
     vel_est_.resize(nb);
     omega_est_.resize(nb);
     const KickArrays now(bodies_);
@@ -687,6 +706,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
     }
   }
   neighbors_.remap(new_sphere, kept_spheres.pos.size());
+  estimate_current_ = false;
   bodies_ = std::move(kept_bodies);
   spheres_ = std::move(kept_spheres);
   wall_states_ = std::move(kept_wall_states);
@@ -777,28 +797,56 @@ void Simulation::step() {
     energy_reference_j_ = mechanical_energy_j();
   }
   const size_t nb = bodies_.size();
+  // One pass over the bodies before the forces: the first half kick and the
+  // drift, the member spheres' new positions, and the velocities that
+  // synchronized Verlet's dashpots see, v(n+1/2) + dt/2 a(n). These were three
+  // passes (docs/performance.md, ninth profile round); the estimate is the same
+  // arithmetic as compute_forces's own, which stands in when a rebuild reorders
+  // the bodies in between.
+  const bool estimate = config_.synchronized_verlet;
+  // The drift pass leaves the estimate behind unless the bodies were reordered or
+  // changed since.
+  const bool estimate_current = estimate_current_ && vel_est_.size() == nb;
+  estimate_current_ = false;
+  if (estimate && !estimate_current) {
+    vel_est_.resize(nb);
+    omega_est_.resize(nb);
+  }
+  Vec3* const vel_est = vel_est_.data();
+  Vec3* const omega_est = omega_est_.data();
   const KickArrays drift(bodies_);
+  const MemberSphereArrays members(bodies_, spheres_);
   parallel_for(nb, body_threads(), [=, this](size_t b) {
     switch (drift.motion[b]) {
       case Motion::kFrozen:
-        return;
+        break;
       case Motion::kKinematic:
         drift.pos[b] += dt * drift.vel[b];
-        return;
+        break;
       case Motion::kDynamic:
+        drift.vel[b] += (0.5 * dt * drift.inv_mass[b]) * drift.force[b];
+        drift.ang_mom[b] += 0.5 * dt * drift.torque[b];
+        drift.pos[b] += dt * drift.vel[b];
+        if (drift.sphere_count[b] > 1) {
+          rotate_free_body(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b], dt);
+          drift.omega[b] = angular_velocity(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b]);
+        } else {
+          drift.omega[b] = drift.inv_inertia[b] * drift.ang_mom[b];
+        }
         break;
     }
-    drift.vel[b] += (0.5 * dt * drift.inv_mass[b]) * drift.force[b];
-    drift.ang_mom[b] += 0.5 * dt * drift.torque[b];
-    drift.pos[b] += dt * drift.vel[b];
-    if (drift.sphere_count[b] > 1) {
-      rotate_free_body(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b], dt);
-      drift.omega[b] = angular_velocity(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b]);
-    } else {
-      drift.omega[b] = drift.inv_inertia[b] * drift.ang_mom[b];
+    place_member_spheres(members, b);
+    if (!estimate) return;
+    if (drift.motion[b] != Motion::kDynamic) {
+      vel_est[b] = drift.vel[b];
+      omega_est[b] = drift.omega[b];
+      return;
     }
+    const HalfKick k = half_kick(drift, bodies_, b, dt);
+    vel_est[b] = k.vel;
+    omega_est[b] = k.omega;
   });
-  update_sphere_positions();
+  estimate_current_ = estimate;
   ++steps_since_rebuild_;
   // A few spheres poured in since the last build are listed on their own; a
   // rebuild for each grain a pour adds was two thirds of the small pile's builds.
