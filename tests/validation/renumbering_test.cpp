@@ -154,3 +154,48 @@ TEST(Renumbering, AGrainHangingOnACarriedGrainKeepsItsLoadedSpringsWhenTheirOrde
   EXPECT_LT(worst_pos_m, 1e-12 * r);
   EXPECT_LT(worst_omega, 1e-12);
 }
+
+// The step forms the velocities the dashpots see (synchronized Verlet's
+// estimate) in its drift pass, before the neighbor list's rebuild, whose curve
+// sort may renumber the bodies. Grains dropped onto a floor one by one, each at
+// the corner the sort puts first: every sort after an addition moves the newest
+// grain to index 0 and all the others one on, while they bounce. With the sort
+// at every build the bounces must stay those of the unsorted run to round-off;
+// an estimate left in the old order hands each grain its neighbour's velocity
+// (checked by breaking it).
+TEST(Renumbering, TheDashpotsKeepTheirOwnGrainsVelocitiesThroughASortThatMovesEveryGrain) {
+  const double r = 0.25e-3;
+  auto drop = [&](uint32_t reorder_interval_builds) {
+    auto sim = std::make_unique<Simulation>(config_for(r, 0.05 * r, reorder_interval_builds), ice_table(0.3, 0.1));
+    sim->add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 0});
+    return sim;
+  };
+  const auto plain = drop(0), renumbered = drop(1);
+  uint64_t sorts_moving_all = 0;
+  double worst_pos_m = 0.0;
+  for (int grain = 0; grain < 12; ++grain) {
+    // Lower and farther out in x and y than every grain before it: the sort's
+    // first cell.
+    const Vec3 at(-3.0 * r * grain, -3.0 * r * grain, 1.3 * r);
+    const Vec3 v(0.0, 0.0, -0.05 - 0.01 * grain);
+    plain->add_sphere(at, v, r, 0);
+    renumbered->add_sphere(at, v, r, 0);
+    const uint64_t newest = renumbered->bodies().id.back();
+    for (int i = 0; i < 150; ++i) plain->step(), renumbered->step();
+    sorts_moving_all += grain > 0 && renumbered->bodies().id.front() == newest;
+    std::vector<size_t> index_of(renumbered->bodies().size());
+    for (size_t k = 0; k < index_of.size(); ++k) index_of[renumbered->bodies().id[k]] = k;
+    const Bodies& a = plain->bodies();
+    const Bodies& b = renumbered->bodies();
+    for (size_t k = 0; k < a.size(); ++k) {
+      worst_pos_m = std::max(worst_pos_m, (a.pos[k] - b.pos[index_of[a.id[k]]]).norm());
+    }
+  }
+  std::printf("dropped grains: %llu steps, %llu builds, %llu of 11 additions moved to the front, worst position "
+              "difference %.3g r\n",
+              static_cast<unsigned long long>(renumbered->stats().steps),
+              static_cast<unsigned long long>(renumbered->stats().neighbor_builds),
+              static_cast<unsigned long long>(sorts_moving_all), worst_pos_m / r);
+  EXPECT_GE(sorts_moving_all, 10u);
+  EXPECT_LT(worst_pos_m, 1e-12 * r);  // measured 0 (each grain touches the floor alone); broken, 0.025 r
+}
