@@ -109,6 +109,21 @@ HalfKick half_kick(const KickArrays& a, const Bodies& bodies, size_t b, double d
   return k;
 }
 
+// The velocities synchronized Verlet's dashpots see, from the half-step ones
+// after the drift: v(n+1/2) + dt/2 a(n) and the spin of L(n+1/2) + dt/2 T(n);
+// the bodies' own where they are not integrated.
+void estimate_velocities(const KickArrays& a, const Bodies& bodies, size_t b, double dt, Vec3& vel_est,
+                         Vec3& omega_est) {
+  if (a.motion[b] != Motion::kDynamic) {
+    vel_est = a.vel[b];
+    omega_est = a.omega[b];
+    return;
+  }
+  const HalfKick k = half_kick(a, bodies, b, dt);
+  vel_est = k.vel;
+  omega_est = k.omega;
+}
+
 // What placing a body's member spheres reads and writes, addresses in locals as
 // in KickArrays.
 struct MemberSphereArrays {
@@ -335,16 +350,8 @@ void Simulation::compute_forces() {
     const KickArrays now(bodies_);
     Vec3* const vel_est = vel_est_.data();
     Vec3* const omega_est = omega_est_.data();
-    parallel_for(nb, body_threads(), [=, this](size_t b) {
-      if (now.motion[b] != Motion::kDynamic) {
-        vel_est[b] = now.vel[b];
-        omega_est[b] = now.omega[b];
-        return;
-      }
-      const HalfKick k = half_kick(now, bodies_, b, dt);
-      vel_est[b] = k.vel;
-      omega_est[b] = k.omega;
-    });
+    parallel_for(nb, body_threads(),
+                 [=, this](size_t b) { estimate_velocities(now, bodies_, b, dt, vel_est[b], omega_est[b]); });
   }
   const std::vector<Vec3>& vel_seen = estimate ? vel_est_ : bodies_.vel;
   const std::vector<Vec3>& omega_seen = estimate ? omega_est_ : bodies_.omega;
@@ -836,15 +843,7 @@ void Simulation::step() {
         break;
     }
     place_member_spheres(members, b);
-    if (!estimate) return;
-    if (drift.motion[b] != Motion::kDynamic) {
-      vel_est[b] = drift.vel[b];
-      omega_est[b] = drift.omega[b];
-      return;
-    }
-    const HalfKick k = half_kick(drift, bodies_, b, dt);
-    vel_est[b] = k.vel;
-    omega_est[b] = k.omega;
+    if (estimate) estimate_velocities(drift, bodies_, b, dt, vel_est[b], omega_est[b]);
   });
   estimate_current_ = estimate;
   ++steps_since_rebuild_;
