@@ -4,14 +4,17 @@
 # each, the same particles, laws and step; both piles measured by `snowpile
 # measure`. Prints one line per run: wall time, steps, particle-steps per
 # second, angle. --angles skips the second snowpile run (freezing on), which
-# only the timing needs.
-#   tests/bench/lammps/compare.sh [SEED] [--angles]
+# only the timing needs. --snowpile-only runs and measures snowpile's pile alone
+# (freezing off), with any further `--set`s after it: another draw of a seed whose
+# LAMMPS angle is known (snowpile_draw.sh).
+#   tests/bench/lammps/compare.sh [SEED] [--angles | --snowpile-only [--set K=V ...]]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../../.." && pwd)
 cli=${SNOWPILE_BUILD_DIR:-$root/build}/client/snowpile
 seed=${1:-7}
 angles_only=${2:-}
+extra_sets=("${@:3}")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
@@ -47,7 +50,11 @@ print(f"snowpile {sys.argv[2]}: wall {s['wall_time_s']:.1f} s, {int(s['steps'])}
 PY
 }
 
-run_snowpile freezing-off --set repose.freezing.enabled=false
+run_snowpile freezing-off --set repose.freezing.enabled=false ${extra_sets[@]+"${extra_sets[@]}"}
+if [ "$angles_only" = --snowpile-only ]; then
+  "$cli" measure "$work/freezing-off/final.vtp" --platform-diameter-m 0.006 | sed 's/^/snowpile measured again: /' | head -3
+  exit 0
+fi
 [ "$angles_only" = --angles ] || run_snowpile freezing-on --set repose.freezing.enabled=true
 pour_s=$(python3 -c "import json; print(json.load(open('$work/freezing-off.json'))['repose']['pour_time_s'])")
 settle_s=$(python3 -c "import json; r=json.load(open('$work/freezing-off.json')); print(r['stats']['simulated_time_s'] - r['repose']['pour_time_s'])")

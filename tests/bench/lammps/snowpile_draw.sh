@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Another draw of the small pile's angle over the seeds of a finished
+# seed_study.sh, snowpile alone (docs/performance.md, "The small pile in both
+# codes"): each seed's pile again with the `--set`s given (a curve-sort
+# schedule, say), measured by `snowpile measure`, against that study's LAMMPS
+# angle. A pour is chaotic, so any change of summation order gives another pile;
+# several draws of the same physics tell how far a 100-seed mean moves.
+# Prints one CSV row a seed, then the difference's mean, standard error and 95%
+# interval; draw_stats.py combines draws.
+#   tests/bench/lammps/snowpile_draw.sh STUDY.csv JOBS --set K=V ... > draw.csv
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+study=${1:?a seed_study.sh CSV}
+jobs=${2:?jobs}
+shift 2
+rows=$(mktemp)
+trap 'rm -f "$rows"' EXIT
+
+one_seed() {  # seed lammps_angle sets... -> "seed,snowpile angle,lammps angle"
+  local seed=$1 lammps=$2 out
+  shift 2
+  out=$("$here/compare.sh" "$seed" --snowpile-only "$@" 2>&1)
+  awk -v seed="$seed" -v la="$lammps" '
+    /^snowpile measured again: +angle_of_repose_deg / { sa = $NF }
+    END { if (sa == "") exit 1; print seed "," sa "," la }' <<< "$out"
+}
+export -f one_seed
+export here
+{
+  echo "seed,snowpile_angle_deg,lammps_angle_deg"
+  grep -v '^#' "$study" | tail -n +2 | cut -d, -f1,3 | tr , ' ' |
+    xargs -P "$jobs" -L 1 bash -c 'one_seed "$@" '"$(printf '%q ' "$@")" _ | sort -t, -k1,1n
+} | tee "$rows"
+python3 "$here/draw_stats.py" "$rows" | sed 's/^/# /'
