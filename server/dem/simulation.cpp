@@ -811,11 +811,7 @@ void Simulation::step() {
   // arithmetic as compute_forces's own, which stands in when a rebuild reorders
   // the bodies in between.
   const bool estimate = config_.synchronized_verlet;
-  // The drift pass leaves the estimate behind unless the bodies were reordered or
-  // changed since.
-  const bool estimate_current = estimate_current_ && vel_est_.size() == nb;
-  estimate_current_ = false;
-  if (estimate && !estimate_current) {
+  if (estimate) {
     vel_est_.resize(nb);
     omega_est_.resize(nb);
   }
