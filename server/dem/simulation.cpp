@@ -336,23 +336,10 @@ void Simulation::compute_forces() {
   ensure_wall_states();
 
   // Velocities the velocity-dependent forces see (see SimulationConfig): estimates
-  // of the full-step velocities for synchronized Verlet, the bodies' own (the
-  // half-step ones) otherwise.
+  // of the full-step velocities for synchronized Verlet, which step's drift pass
+  // formed, the bodies' own (the half-step ones) otherwise.
   const bool estimate = config_.synchronized_verlet && forces_ready_;
   const int threads = thread_count();
-  // The drift pass leaves the estimate behind unless the bodies were reordered or
-  // changed since.
-  const bool estimate_current = estimate_current_ && vel_est_.size() == nb;
-  estimate_current_ = false;
-  if (estimate && !estimate_current) {
-    vel_est_.resize(nb);
-    omega_est_.resize(nb);
-    const KickArrays now(bodies_);
-    Vec3* const vel_est = vel_est_.data();
-    Vec3* const omega_est = omega_est_.data();
-    parallel_for(nb, body_threads(),
-                 [=, this](size_t b) { estimate_velocities(now, bodies_, b, dt, vel_est[b], omega_est[b]); });
-  }
   const std::vector<Vec3>& vel_seen = estimate ? vel_est_ : bodies_.vel;
   const std::vector<Vec3>& omega_seen = estimate ? omega_est_ : bodies_.omega;
 
@@ -713,7 +700,19 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
     }
   }
   neighbors_.remap(new_sphere, kept_spheres.pos.size());
-  estimate_current_ = false;
+  // The dashpots' velocities, formed in the drift pass before a rebuild may sort
+  // the bodies, go with their bodies like every other per-body array.
+  if (vel_est_.size() == bodies_.size()) {
+    std::vector<Vec3> kept_vel_est, kept_omega_est;
+    kept_vel_est.reserve(order.size());
+    kept_omega_est.reserve(order.size());
+    for (const uint32_t b : order) {
+      kept_vel_est.push_back(vel_est_[b]);
+      kept_omega_est.push_back(omega_est_[b]);
+    }
+    vel_est_ = std::move(kept_vel_est);
+    omega_est_ = std::move(kept_omega_est);
+  }
   bodies_ = std::move(kept_bodies);
   spheres_ = std::move(kept_spheres);
   wall_states_ = std::move(kept_wall_states);
@@ -806,10 +805,9 @@ void Simulation::step() {
   const size_t nb = bodies_.size();
   // One pass over the bodies before the forces: the first half kick and the
   // drift, the member spheres' new positions, and the velocities that
-  // synchronized Verlet's dashpots see, v(n+1/2) + dt/2 a(n). These were three
-  // passes (docs/performance.md, ninth profile round); the estimate is the same
-  // arithmetic as compute_forces's own, which stands in when a rebuild reorders
-  // the bodies in between.
+  // synchronized Verlet's dashpots see, v(n+1/2) + dt/2 a(n) (compute_forces
+  // reads them). These were three passes (docs/performance.md, ninth profile
+  // round).
   const bool estimate = config_.synchronized_verlet;
   if (estimate) {
     vel_est_.resize(nb);
@@ -841,7 +839,6 @@ void Simulation::step() {
     place_member_spheres(members, b);
     if (estimate) estimate_velocities(drift, bodies_, b, dt, vel_est[b], omega_est[b]);
   });
-  estimate_current_ = estimate;
   ++steps_since_rebuild_;
   // A few spheres poured in since the last build are listed on their own; a
   // rebuild for each grain a pour adds was two thirds of the small pile's builds.

@@ -201,7 +201,6 @@ class Simulation {
   std::vector<uint8_t> fixed_sphere_;
   std::vector<double> reach_m_;
   std::vector<Vec3> vel_est_, omega_est_;
-  bool estimate_current_ = false;  // vel_est_ and omega_est_ hold this step's estimate (step's drift pass)
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;  // zero between force passes
   struct ThreadForcePass {  // what one thread of a force pass leaves for the others and for after it
     uint32_t touched_lo = UINT32_MAX, touched_hi = 0;  // bodies it wrote, [lo, hi]
