@@ -50,9 +50,13 @@ print(f"snowpile {sys.argv[2]}: wall {s['wall_time_s']:.1f} s, {int(s['steps'])}
 PY
 }
 
+measure() {  # particle file, label: the pile on the 6 mm platform, as `snowpile measure` sees it
+  "$cli" measure "$1" --platform-diameter-m 0.006 | sed "s/^/$2: /" | head -3
+}
+
 run_snowpile freezing-off --set repose.freezing.enabled=false ${extra_sets[@]+"${extra_sets[@]}"}
 if [ "$angles_only" = --snowpile-only ]; then
-  "$cli" measure "$work/freezing-off/final.vtp" --platform-diameter-m 0.006 | sed 's/^/snowpile measured again: /' | head -3
+  measure "$work/freezing-off/final.vtp" "snowpile measured again"
   exit 0
 fi
 [ "$angles_only" = --angles ] || run_snowpile freezing-on --set repose.freezing.enabled=true
@@ -93,5 +97,5 @@ atom_steps = sum((rows[i + 1][0] - rows[i][0]) * 0.5 * (rows[i][1] + rows[i + 1]
 loop = sum(float(x) for x, _, _ in loops)
 print(f"lammps: wall {t:.1f} s (loops {loop:.1f} s), {steps} steps, {atom_steps / loop / 1e6:.2f}M particle-steps/s")
 PY
-"$cli" measure lammps.csv --platform-diameter-m 0.006 | sed 's/^/lammps measured by snowpile: /' | head -3
-"$cli" measure "$work/freezing-off/final.vtp" --platform-diameter-m 0.006 | sed 's/^/snowpile measured again: /' | head -3
+measure lammps.csv "lammps measured by snowpile"
+measure "$work/freezing-off/final.vtp" "snowpile measured again"
