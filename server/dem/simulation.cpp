@@ -667,6 +667,10 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
   Spheres kept_spheres;
   std::vector<contact::ContactState> kept_wall_states;
   std::vector<uint8_t> kept_may_touch_wall;
+  // The dashpots' velocities, formed in the drift pass before a rebuild may sort
+  // the bodies, when there are any.
+  const bool carry_estimate = vel_est_.size() == bodies_.size();
+  std::vector<Vec3> kept_vel_est, kept_omega_est;
   const size_t nw = walls_.size();
   ensure_wall_states();
   for (const uint32_t b : order) {
@@ -688,6 +692,10 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
     kept_bodies.sphere_count.push_back(bodies_.sphere_count[b]);
     kept_bodies.type.push_back(bodies_.type[b]);
     kept_bodies.id.push_back(bodies_.id[b]);
+    if (carry_estimate) {
+      kept_vel_est.push_back(vel_est_[b]);
+      kept_omega_est.push_back(omega_est_[b]);
+    }
     for (uint32_t s = bodies_.first_sphere[b]; s < bodies_.first_sphere[b] + bodies_.sphere_count[b]; ++s) {
       new_sphere[s] = static_cast<uint32_t>(kept_spheres.pos.size());
       kept_spheres.pos.push_back(spheres_.pos[s]);
@@ -700,16 +708,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
     }
   }
   neighbors_.remap(new_sphere, kept_spheres.pos.size());
-  // The dashpots' velocities, formed in the drift pass before a rebuild may sort
-  // the bodies, go with their bodies like every other per-body array.
-  if (vel_est_.size() == bodies_.size()) {
-    std::vector<Vec3> kept_vel_est, kept_omega_est;
-    kept_vel_est.reserve(order.size());
-    kept_omega_est.reserve(order.size());
-    for (const uint32_t b : order) {
-      kept_vel_est.push_back(vel_est_[b]);
-      kept_omega_est.push_back(omega_est_[b]);
-    }
+  if (carry_estimate) {
     vel_est_ = std::move(kept_vel_est);
     omega_est_ = std::move(kept_omega_est);
   }
