@@ -13,7 +13,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../../.." && pwd)
 cli=${SNOWPILE_BUILD_DIR:-$root/build}/client/snowpile
 seed=${1:-7}
-angles_only=${2:-}
+mode=${2:-}
 extra_sets=("${@:3}")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -55,11 +55,11 @@ measure() {  # particle file, label: the pile on the 6 mm platform, as `snowpile
 }
 
 run_snowpile freezing-off --set repose.freezing.enabled=false ${extra_sets[@]+"${extra_sets[@]}"}
-if [ "$angles_only" = --snowpile-only ]; then
+if [ "$mode" = --snowpile-only ]; then
   measure "$work/freezing-off/final.vtp" "snowpile measured again"
   exit 0
 fi
-[ "$angles_only" = --angles ] || run_snowpile freezing-on --set repose.freezing.enabled=true
+[ "$mode" = --angles ] || run_snowpile freezing-on --set repose.freezing.enabled=true
 pour_s=$(python3 -c "import json; print(json.load(open('$work/freezing-off.json'))['repose']['pour_time_s'])")
 settle_s=$(python3 -c "import json; r=json.load(open('$work/freezing-off.json')); print(r['stats']['simulated_time_s'] - r['repose']['pour_time_s'])")
 

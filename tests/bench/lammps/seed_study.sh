@@ -2,8 +2,9 @@
 # The small pile's angle in both codes over many seeds (docs/performance.md, "The
 # small pile in both codes"): `compare.sh SEED --angles` for each seed, two at a
 # time by default, both piles measured by `snowpile measure`. Prints one CSV row a
-# seed and then the means, the spread over seeds, and the mean difference with its
-# standard error. Wall times are not kept: runs share the machine.
+# seed and then, for the angle (draw_stats.py) and the grains on the platform, the
+# means, the spread over seeds, and the mean difference with its standard error.
+# Wall times are not kept: runs share the machine.
 #   tests/bench/lammps/seed_study.sh FIRST LAST [JOBS] > study.csv
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -25,15 +26,21 @@ one_seed() {  # seed -> "seed,snowpile angle,lammps angle,snowpile grains,lammps
 }
 export -f one_seed
 export here
-echo "seed,snowpile_angle_deg,lammps_angle_deg,snowpile_platform_grains,lammps_platform_grains"
-seq "$first" "$last" | xargs -P "$jobs" -I{} bash -c 'one_seed {}' | sort -t, -k1,1n | tee "$rows"
+{
+  echo "seed,snowpile_angle_deg,lammps_angle_deg,snowpile_platform_grains,lammps_platform_grains"
+  seq "$first" "$last" | xargs -P "$jobs" -I{} bash -c 'one_seed {}' | sort -t, -k1,1n
+} | tee "$rows"
+# The angles' statistics are draw_stats.py's (other draws of these seeds compare
+# through it); the grain counts are this study's alone.
+python3 "$here/draw_stats.py" "$rows" | sed 's/^/# angle of repose: /'
 python3 - "$rows" <<'PY'
-import statistics as st, sys
-rows = [list(map(float, l.split(","))) for l in open(sys.argv[1]) if l.strip()]
+import csv, statistics as st, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
 n = len(rows)
-for name, a, b in (("angle of repose (deg)", 1, 2), ("grains on the platform", 3, 4)):
-    s = [r[a] for r in rows]; l = [r[b] for r in rows]; d = [x - y for x, y in zip(s, l)]
-    print(f"# {name} over {n} seeds: snowpile {st.mean(s):.1f} +- {st.stdev(s):.1f}, "
-          f"LAMMPS {st.mean(l):.1f} +- {st.stdev(l):.1f}, snowpile - LAMMPS {st.mean(d):+.2f} "
-          f"+- {st.stdev(d) / n ** 0.5:.2f} (standard error), snowpile more in {sum(x > 0 for x in d)} of {n}")
+s = [float(r["snowpile_platform_grains"]) for r in rows]
+l = [float(r["lammps_platform_grains"]) for r in rows]
+d = [x - y for x, y in zip(s, l)]
+print(f"# grains on the platform over {n} seeds: snowpile {st.mean(s):.1f} +- {st.stdev(s):.1f}, "
+      f"LAMMPS {st.mean(l):.1f} +- {st.stdev(l):.1f}, snowpile - LAMMPS {st.mean(d):+.2f} "
+      f"+- {st.stdev(d) / n ** 0.5:.2f} (standard error), snowpile more in {sum(x > 0 for x in d)} of {n}")
 PY

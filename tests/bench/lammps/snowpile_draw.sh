@@ -26,9 +26,12 @@ one_seed() {  # seed lammps_angle sets... -> "seed,snowpile angle,lammps angle"
 }
 export -f one_seed
 export here
+# The sets, quoted for the shell xargs starts (none: no words, not an empty one).
+sets=""
+[ $# -eq 0 ] || sets=$(printf '%q ' "$@")
 {
   echo "seed,snowpile_angle_deg,lammps_angle_deg"
   grep -v '^#' "$study" | tail -n +2 | cut -d, -f1,3 | tr , ' ' |
-    xargs -P "$jobs" -L 1 bash -c 'one_seed "$@" '"$(printf '%q ' "$@")" _ | sort -t, -k1,1n
+    xargs -P "$jobs" -L 1 bash -c 'one_seed "$@" '"$sets" _ | sort -t, -k1,1n
 } | tee "$rows"
 python3 "$here/draw_stats.py" "$rows" | sed 's/^/# /'
