@@ -153,6 +153,66 @@ void place_member_spheres(const MemberSphereArrays& a, size_t b) {
   }
 }
 
+// The force pass's reduction: a body's force and torque are the team's buffers
+// summed in thread order (each cleared as it is read), plus gravity and drag.
+// Every address is held in this local object, for the reason of KickArrays:
+// read through the vectors, the buffers' addresses and ranges were reloaded
+// after every store, twelve instructions a body on one thread (cachegrind,
+// docs/performance.md, eleventh profile round). A team of kThreads > 0 has its
+// buffers copied in, where they stay in registers; 0 reads them from the team's
+// records. The sums keep their order, so the bits.
+template <class Pass, int kThreads>
+struct ForceReduction {
+  Pass fixed[kThreads > 0 ? kThreads : 1];
+  const Pass* team;
+  int team_size;
+  const double* mass;
+  const Vec3* vel_seen;
+  const double* volume_radius;
+  const Vec3* pos;
+  Vec3* force;
+  Vec3* torque;
+  Vec3 gravity;
+  bool drag_enabled;
+  DragParams drag;
+
+  ForceReduction(const Pass* team_passes, int threads, Bodies& bodies, const Vec3* vel_seen_m_s,
+                 const SimulationConfig& config)
+      : team(team_passes),
+        team_size(threads),
+        mass(bodies.mass.data()),
+        vel_seen(vel_seen_m_s),
+        volume_radius(bodies.volume_radius.data()),
+        pos(bodies.pos.data()),
+        force(bodies.force.data()),
+        torque(bodies.torque.data()),
+        gravity(config.gravity_m_s2),
+        drag_enabled(config.drag_enabled),
+        drag(config.drag) {
+    for (int k = 0; k < kThreads; ++k) fixed[k] = team_passes[k];
+  }
+
+  // Sets the body's force and torque; returns the sum of their and its
+  // position's components (finite exactly when all are).
+  double operator()(size_t b) const {
+    Vec3 f = Vec3::Zero(), t = Vec3::Zero();
+    const int threads = kThreads > 0 ? kThreads : team_size;
+    for (int k = 0; k < threads; ++k) {
+      const Pass& pass = kThreads > 0 ? fixed[k] : team[k];
+      if (b < pass.touched_lo || b > pass.touched_hi) continue;
+      f += pass.force[b];
+      t += pass.torque[b];
+      pass.force[b].setZero();
+      pass.torque[b].setZero();
+    }
+    f += mass[b] * gravity;
+    if (drag_enabled) f += Drag::force(drag, vel_seen[b], volume_radius[b]);
+    force[b] = f;
+    torque[b] = t;
+    return f.sum() + t.sum() + pos[b].sum();
+  }
+};
+
 // Spreads the low 21 bits of x to every third bit (a Morton code's one axis).
 uint64_t spread_bits_3(uint64_t x) {
   x &= 0x1fffff;
@@ -386,7 +446,8 @@ void Simulation::compute_forces() {
     auto inv_mass = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0; };
     auto turns = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic; };
 
-    for (size_t i = block_start[tid]; i < block_start[tid + 1]; ++i) {
+    const size_t block_end = block_start[tid + 1];
+    for (size_t i = block_start[tid]; i < block_end; ++i) {
       const uint32_t bi = spheres_.body[i];
       const Vec3& pi = spheres_.pos[i];
       const double ri = spheres_.radius[i];
@@ -464,7 +525,9 @@ void Simulation::compute_forces() {
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
         torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
       }
-      if (bodies_.motion[bi] == Motion::kFrozen || !may_touch_wall_[i]) continue;
+      // The cheapest test first: a scene without walls (a platform of grains)
+      // asks nothing of its spheres here.
+      if (nw == 0 || !may_touch_wall_[i] || bodies_.motion[bi] == Motion::kFrozen) continue;
       for (size_t w = 0; w < nw; ++w) {
         auto& state = wall_states_[i * nw + w];
         const WallProximity prox = wall_proximity(walls_[w], pi);
@@ -500,24 +563,23 @@ void Simulation::compute_forces() {
     }
     thread_pass_[tid].touched_lo = touched_lo;
     thread_pass_[tid].touched_hi = touched_hi;
+    thread_pass_[tid].force = force.data();
+    thread_pass_[tid].torque = torque.data();
 #pragma omp barrier
 
     // Reduce the per-thread buffers, then add body forces.
+    auto reduce = [&]<int kThreads>() {
+      const ForceReduction<ThreadForcePass, kThreads> body_force(thread_pass_.data(), threads, bodies_,
+                                                                 vel_seen.data(), config_);
 #pragma omp for schedule(static)
-    for (size_t b = 0; b < nb; ++b) {
-      Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-      for (int k = 0; k < threads; ++k) {
-        if (b < thread_pass_[k].touched_lo || b > thread_pass_[k].touched_hi) continue;
-        f += thread_force_[k][b];
-        t += thread_torque_[k][b];
-        thread_force_[k][b].setZero();
-        thread_torque_[k][b].setZero();
-      }
-      f += bodies_.mass[b] * config_.gravity_m_s2;
-      if (config_.drag_enabled) f += Drag::force(config_.drag, vel_seen[b], bodies_.volume_radius[b]);
-      bodies_.force[b] = f;
-      bodies_.torque[b] = t;
-      health += f.sum() + t.sum() + bodies_.pos[b].sum();
+      for (size_t b = 0; b < nb; ++b) health += body_force(b);
+    };
+    if (threads == 1) {
+      reduce.template operator()<1>();
+    } else if (threads == 2) {
+      reduce.template operator()<2>();
+    } else {
+      reduce.template operator()<0>();
     }
     auto& pass = thread_pass_[tid];
     pass.max_ratio = max_ratio;

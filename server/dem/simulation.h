@@ -204,6 +204,8 @@ class Simulation {
   std::vector<std::vector<Vec3>> thread_force_, thread_torque_;  // zero between force passes
   struct ThreadForcePass {  // what one thread of a force pass leaves for the others and for after it
     uint32_t touched_lo = UINT32_MAX, touched_hi = 0;  // bodies it wrote, [lo, hi]
+    Vec3* force = nullptr;  // its buffers (thread_force_, thread_torque_)
+    Vec3* torque = nullptr;
     double max_ratio = 0.0;
     double max_overlap_m = 0.0;
     double health = 0.0;
