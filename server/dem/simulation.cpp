@@ -447,17 +447,25 @@ void Simulation::compute_forces() {
     auto turns = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic; };
 
     const size_t block_end = block_start[tid + 1];
+    // What the quick reject reads, addresses in locals: most listed pairs are
+    // apart, and through the vectors each was loaded again after every store.
+    const uint32_t* const row_offsets = neighbors_.row_offsets();
+    const uint32_t* const partners = neighbors_.partners();
+    const uint8_t* const holds = neighbors_.holds();
+    const Vec3* const sphere_pos = spheres_.pos.data();
+    const double* const sphere_radius = spheres_.radius.data();
     for (size_t i = block_start[tid]; i < block_end; ++i) {
       const uint32_t bi = spheres_.body[i];
-      const Vec3& pi = spheres_.pos[i];
-      const double ri = spheres_.radius[i];
-      for (uint32_t k = neighbors_.begin(i); k < neighbors_.end(i); ++k) {
-        const uint32_t j = neighbors_.partner(k);
-        const Vec3 d = pi - spheres_.pos[j];
-        const double rj = spheres_.radius[j];
+      const Vec3& pi = sphere_pos[i];
+      const double ri = sphere_radius[i];
+      const uint32_t row_end = row_offsets[i + 1];
+      for (uint32_t k = row_offsets[i]; k < row_end; ++k) {
+        const uint32_t j = partners[k];
+        const Vec3 d = pi - sphere_pos[j];
+        const double rj = sphere_radius[j];
         const double dist2 = d.squaredNorm();
         // Quick reject: apart and not holding an attached (JKR) contact.
-        if (!neighbors_.holds_contact(k) && dist2 >= (ri + rj) * (ri + rj)) continue;
+        if (!holds[k] && dist2 >= (ri + rj) * (ri + rj)) continue;
         auto& state = neighbors_.state(k);
         const uint32_t bj = spheres_.body[j];
         const bool frozen_i = bodies_.motion[bi] == Motion::kFrozen;

@@ -61,6 +61,11 @@ class VerletList {
   /// pass over the pairs that are apart without loading their 88-byte history.
   /// Only the force loop makes a contact active, and it notes it here.
   bool holds_contact(size_t k) const { return holds_[k] != 0; }
+  /// The rows, partners and holds flags as arrays (valid until the next build,
+  /// append or remap), for a loop that keeps their addresses in registers.
+  const uint32_t* row_offsets() const { return offsets_.data(); }
+  const uint32_t* partners() const { return partners_.data(); }
+  const uint8_t* holds() const { return holds_.data(); }
   void note_contact(size_t k, bool holds) { holds_[k] = holds; }
   /// Splits the rows into `parts` contiguous blocks holding equal shares of the
   /// pairs (to within one row): part t is rows [first_row[t], first_row[t + 1]).
