@@ -46,16 +46,23 @@ TEST(ForcePass, TwoThreadsSplitByPairsMoveAPourAsOneThreadDoes) {
     }
     return sim;
   };
-  const auto one = pour(1), two = pour(2);
-  double worst_m = 0.0;
+  // Three threads take the reduction's path for teams of any size (the buffers
+  // read from the team's records, not copied in).
+  const auto one = pour(1), two = pour(2), three = pour(3);
+  double worst_m = 0.0, worst_three_m = 0.0;
   for (int i = 0; i < 600; ++i) {
-    one->step(), two->step();
+    one->step(), two->step(), three->step();
     for (size_t b = 0; b < one->bodies().size(); ++b) {
       worst_m = std::max(worst_m, (one->bodies().pos[b] - two->bodies().pos[b]).norm());
+      worst_three_m = std::max(worst_three_m, (one->bodies().pos[b] - three->bodies().pos[b]).norm());
     }
   }
   EXPECT_EQ(one->stats().active_contacts, 820u);  // the heap's, with the floor
+  EXPECT_EQ(three->stats().active_contacts, 820u);
   // Measured 6e-15 r over the 600 steps. With the first row of the second
   // thread's block left out it is 7.5e-4 r.
   EXPECT_LT(worst_m, 1e-12 * r);
+  // Three threads: 6.5e-15 r; with the third thread's buffer left out of the
+  // reduction, 0.05 r.
+  EXPECT_LT(worst_three_m, 1e-12 * r);
 }
