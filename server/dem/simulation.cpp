@@ -533,9 +533,9 @@ void Simulation::compute_forces() {
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
         torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
       }
-      // The cheapest test first: a scene without walls (a platform of grains)
-      // asks nothing of its spheres here.
-      if (nw == 0 || !may_touch_wall_[i] || bodies_.motion[bi] == Motion::kFrozen) continue;
+      // The sphere's own flag first: in a scene without walls a build clears it
+      // for every sphere, and the body's motion is one load further.
+      if (!may_touch_wall_[i] || bodies_.motion[bi] == Motion::kFrozen) continue;
       for (size_t w = 0; w < nw; ++w) {
         auto& state = wall_states_[i * nw + w];
         const WallProximity prox = wall_proximity(walls_[w], pi);

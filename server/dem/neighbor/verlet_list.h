@@ -56,13 +56,13 @@ class VerletList {
   uint32_t partner(size_t k) const { return partners_[k]; }
   contact::ContactState& state(size_t k) { return states_[k]; }
   const contact::ContactState& state(size_t k) const { return states_[k]; }
-  /// Whether pair k held a contact (touching, or JKR-attached apart) at the last
-  /// force pass: state(k).active, kept one byte a pair so that the force loop can
-  /// pass over the pairs that are apart without loading their 88-byte history.
-  /// Only the force loop makes a contact active, and it notes it here.
-  bool holds_contact(size_t k) const { return holds_[k] != 0; }
-  /// The rows, partners and holds flags as arrays (valid until the next build,
-  /// append or remap), for a loop that keeps their addresses in registers.
+  /// The rows (begin, end), partners and holds flags as arrays, valid until the
+  /// next build, append or remap, for a loop that keeps their addresses in
+  /// registers. holds()[k]: whether pair k held a contact (touching, or
+  /// JKR-attached apart) at the last force pass, state(k).active kept one byte a
+  /// pair so that the force loop can pass over the pairs that are apart without
+  /// loading their 88-byte history. Only the force loop makes a contact active,
+  /// and it notes it here.
   const uint32_t* row_offsets() const { return offsets_.data(); }
   const uint32_t* partners() const { return partners_.data(); }
   const uint8_t* holds() const { return holds_.data(); }
