@@ -174,7 +174,7 @@ struct ForceReduction {
   Vec3* torque;
   Vec3 gravity;
   bool drag_enabled;
-  DragParams drag;
+  Drag drag;
 
   ForceReduction(const Pass* team_passes, int threads, Bodies& bodies, const Vec3* vel_seen_m_s,
                  const SimulationConfig& config)
@@ -206,7 +206,7 @@ struct ForceReduction {
       pass.torque[b].setZero();
     }
     f += mass[b] * gravity;
-    if (drag_enabled) f += Drag::force(drag, vel_seen[b], volume_radius[b]);
+    if (drag_enabled) f += drag.force(vel_seen[b], volume_radius[b]);
     force[b] = f;
     torque[b] = t;
     return f.sum() + t.sum() + pos[b].sum();

@@ -275,10 +275,38 @@ TEST(PairModel, JkrFormsOnTouchOnly) {
 TEST(Drag, StokesLimitAndCoefficient) {
   DragParams p;
   const double r = 225e-6, v = 1e-4;
-  const Vec3 f = Drag::force(p, Vec3(0, 0, -v), r);
+  const Vec3 f = Drag(p).force(Vec3(0, 0, -v), r);
   EXPECT_NEAR(f.z(), 6.0 * kPi * p.air_viscosity_pa_s * r * v, 1e-9 * f.z());
   EXPECT_DOUBLE_EQ(Drag::coefficient(2000.0), 0.44);
   EXPECT_NEAR(Drag::coefficient(100.0), 0.24 * (1.0 + 0.15 * std::pow(100.0, 0.687)), 1e-12);
+  EXPECT_EQ(Drag(p).force(Vec3::Zero(), r), Vec3::Zero());
+}
+
+TEST(Drag, StokesFormIsEquation222OverEveryRegime) {
+  // The force is computed as 6 pi mu R u (1 + 0.15 Re^0.687); eq. 2.22 writes it
+  // 0.5 rho C_D pi R^2 |u| u with C_D from eq. 2.23. From Re = 1e-3 to 1e5, across
+  // both of C_D's switches, in a moving air, the two agree to round-off.
+  DragParams p;
+  p.air_velocity_m_s = Vec3(0.3, -0.1, 0.05);
+  const Drag drag(p);
+  const Vec3 direction = Vec3(0.2, -0.5, -1.0).normalized();
+  double worst = 0.0;
+  int regimes[3] = {0, 0, 0};
+  for (double r : {100e-6, 225e-6, 415e-6}) {
+    for (double re = 1e-3; re < 1e5; re *= 1.07) {
+      const double speed = re * p.air_viscosity_pa_s / (2.0 * p.air_density_kg_m3 * r);
+      const Vec3 v = p.air_velocity_m_s - speed * direction;
+      const Vec3 u = p.air_velocity_m_s - v;  // as the force sees it, rounded
+      const double cd = Drag::coefficient(Drag::reynolds(p, u.norm(), r));
+      const Vec3 expected = 0.5 * p.air_density_kg_m3 * cd * kPi * r * r * u.norm() * u;
+      worst = std::max(worst, (drag.force(v, r) - expected).norm() / expected.norm());
+      ++regimes[re <= 0.5 ? 0 : re < 1000.0 ? 1 : 2];
+    }
+  }
+  EXPECT_GT(regimes[0], 10);
+  EXPECT_GT(regimes[1], 10);
+  EXPECT_GT(regimes[2], 10);
+  EXPECT_LT(worst, 1e-14);
 }
 
 TEST(TimeStep, RayleighStepOfTheSmallestThesisSphere) {

@@ -14,26 +14,53 @@ struct DragParams {
   Vec3 air_velocity_m_s = Vec3::Zero();
 };
 
-struct Drag {
+/// The drag law with the scene's air resolved once. Eq. 2.22's force
+/// 0.5 rho_air C_D pi R^2 |u| u (u = v_air - v, eqs. 2.22, 2.25) is computed in
+/// Stokes' form: since C_D = 24/Re (1 + 0.15 Re^0.687) below Re = 1000 (eq. 2.23),
+/// it equals 6 pi mu_air R u (1 + 0.15 Re^0.687), and Re^0.687 = (Re^2)^0.3435.
+/// So neither |u| nor a division is needed, only pow where Re > 0.5: the root,
+/// the two divisions and pow of the first form were a fifth of the `quick`
+/// preset's time (docs/performance.md, twelfth round).
+class Drag {
+ public:
+  explicit Drag(const DragParams& p)
+      : air_velocity_m_s_(p.air_velocity_m_s),
+        stokes_per_radius_(6.0 * kPi * p.air_viscosity_pa_s),
+        reynolds_per_speed_radius_(2.0 * p.air_density_kg_m3 / p.air_viscosity_pa_s),
+        newton_per_radius2_(0.5 * p.air_density_kg_m3 * kNewtonCoefficient * kPi) {}
+
+  /// The force on a sphere of radius R moving at v; none at rest.
+  Vec3 force(const Vec3& particle_velocity_m_s, double radius_m) const {
+    const Vec3 u = air_velocity_m_s_ - particle_velocity_m_s;
+    const double u2 = u.squaredNorm();
+    const double re_per_speed = reynolds_per_speed_radius_ * radius_m;
+    const double re2 = re_per_speed * re_per_speed * u2;
+    if (re2 >= kNewtonReynolds * kNewtonReynolds) {
+      return (newton_per_radius2_ * radius_m * radius_m * std::sqrt(u2)) * u;
+    }
+    const double correction = re2 > kStokesReynolds * kStokesReynolds ? 1.0 + 0.15 * std::exp(0.5 * 0.687 * std::log(re2)) : 1.0;
+    return (stokes_per_radius_ * radius_m * correction) * u;
+  }
+
   /// Re = rho_air |v_air - v| 2R / mu_air.
   static double reynolds(const DragParams& p, double speed_m_s, double radius_m) {
     return p.air_density_kg_m3 * speed_m_s * 2.0 * radius_m / p.air_viscosity_pa_s;
   }
   /// C_D of eq. 2.23.
   static double coefficient(double re) {
-    if (re <= 0.5) return 24.0 / re;
-    if (re < 1000.0) return 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687));
-    return 0.44;
+    if (re <= kStokesReynolds) return 24.0 / re;
+    if (re < kNewtonReynolds) return 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687));
+    return kNewtonCoefficient;
   }
-  /// F = 0.5 rho_air C_D A |u| u with u = v_air - v and A = pi R^2 (eqs. 2.22, 2.25).
-  /// At rest there is no force; for any speed > 0, Re > 0 and C_D |u| stays finite.
-  static Vec3 force(const DragParams& p, const Vec3& particle_velocity_m_s, double radius_m) {
-    const Vec3 u = p.air_velocity_m_s - particle_velocity_m_s;
-    const double speed = u.norm();
-    if (speed <= 0.0) return Vec3::Zero();
-    const double cd_speed = coefficient(reynolds(p, speed, radius_m)) * speed;
-    return 0.5 * p.air_density_kg_m3 * cd_speed * kPi * radius_m * radius_m * u;
-  }
+
+ private:
+  static constexpr double kStokesReynolds = 0.5;   // Stokes' C_D = 24/Re up to here
+  static constexpr double kNewtonReynolds = 1000;  // Newton's constant C_D from here
+  static constexpr double kNewtonCoefficient = 0.44;
+  Vec3 air_velocity_m_s_;
+  double stokes_per_radius_;          // 6 pi mu_air
+  double reynolds_per_speed_radius_;  // 2 rho_air / mu_air
+  double newton_per_radius2_;         // 0.5 rho_air 0.44 pi
 };
 
 }  // namespace snowpile::dem
