@@ -256,7 +256,7 @@ uint32_t Simulation::push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Qua
     spheres_.radius.push_back(m.radius_m);
     spheres_.body.push_back(b);
     spheres_.material.push_back(material);
-    may_touch_wall_.push_back(1);
+    may_touch_wall_.insert(may_touch_wall_.end(), walls_.size(), 1);
   }
   // A body added during the run brings its energy in (the energy health check).
   if (forces_ready_ && motion == Motion::kDynamic) energy_reference_j_ += body_energy_j(b);
@@ -291,7 +291,7 @@ uint32_t Simulation::add_clump(const Vec3& pos_m, const Quat& orientation, const
 
 size_t Simulation::add_wall(const Wall& wall) {
   walls_.push_back(wall);
-  std::fill(may_touch_wall_.begin(), may_touch_wall_.end(), 1);
+  may_touch_wall_.assign(spheres_.size() * walls_.size(), 1);
   return walls_.size() - 1;
 }
 
@@ -361,11 +361,11 @@ void Simulation::rebuild_neighbors() {
   ensure_wall_states();
   const size_t nw = walls_.size();
   const double skin = neighbors_.skin_m();
-  may_touch_wall_.assign(ns, 0);
+  may_touch_wall_.resize(ns * nw);
   for (size_t i = 0; i < ns; ++i) {
-    for (size_t w = 0; w < nw && !may_touch_wall_[i]; ++w) {
-      may_touch_wall_[i] = wall_states_[i * nw + w].active ||
-                           wall_proximity(walls_[w], spheres_.pos[i]).distance_m < spheres_.radius[i] + skin;
+    for (size_t w = 0; w < nw; ++w) {
+      may_touch_wall_[i * nw + w] = wall_states_[i * nw + w].active ||
+                                    wall_proximity(walls_[w], spheres_.pos[i]).distance_m < spheres_.radius[i] + skin;
     }
   }
 }
@@ -533,10 +533,14 @@ void Simulation::compute_forces() {
         torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
         torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
       }
-      // The sphere's own flag first: in a scene without walls a build clears it
-      // for every sphere, and the body's motion is one load further.
-      if (!may_touch_wall_[i] || bodies_.motion[bi] == Motion::kFrozen) continue;
+      // Only the walls the sphere may touch before the next build: a grain on
+      // the platform's face skips its side, a wall search of two roots and two
+      // divisions a step (docs/performance.md, twelfth round). The flags first,
+      // the body's motion one load further.
+      const uint8_t* const may_touch = may_touch_wall_.data() + i * nw;
       for (size_t w = 0; w < nw; ++w) {
+        if (!may_touch[w]) continue;
+        if (bodies_.motion[bi] == Motion::kFrozen) break;
         auto& state = wall_states_[i * nw + w];
         const WallProximity prox = wall_proximity(walls_[w], pi);
         if (!state.active && prox.distance_m >= ri) continue;
@@ -773,8 +777,10 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
       kept_spheres.radius.push_back(spheres_.radius[s]);
       kept_spheres.body.push_back(nbi);
       kept_spheres.material.push_back(spheres_.material[s]);
-      kept_may_touch_wall.push_back(may_touch_wall_[s]);
-      for (size_t w = 0; w < nw; ++w) kept_wall_states.push_back(wall_states_[s * nw + w]);
+      for (size_t w = 0; w < nw; ++w) {
+        kept_wall_states.push_back(wall_states_[s * nw + w]);
+        kept_may_touch_wall.push_back(may_touch_wall_[s * nw + w]);
+      }
     }
   }
   neighbors_.remap(new_sphere, kept_spheres.pos.size());
@@ -969,7 +975,7 @@ void Simulation::load_state(StateReader& in) {
   state_fields(*this, in);
   neighbors_.load_state(in);
   wake_flags_set_ = true;  // the loaded flags may hold some
-  may_touch_wall_.assign(spheres_.size(), 1);
+  may_touch_wall_.assign(spheres_.size() * walls_.size(), 1);
   // The inverses are derived, not stored: the same divisions give the same bits.
   bodies_.inv_mass.resize(bodies_.mass.size());
   bodies_.inv_inertia.resize(bodies_.inertia.size());

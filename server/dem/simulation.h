@@ -192,9 +192,10 @@ class Simulation {
   std::vector<Wall> walls_;
   VerletList neighbors_;
   std::vector<contact::ContactState> wall_states_;  // sphere-major, walls_.size() per sphere
-  /// Per sphere: 0 when no wall is within its radius plus the skin at the last
-  /// rebuild and it holds no wall contact, so none can start before the next one
-  /// (a wall's distance changes no faster than the sphere moves, at most half the
+  /// Per sphere and wall (i * walls + w, as wall_states_): 0 when the wall was
+  /// farther than the sphere's radius plus the skin at the last rebuild and the
+  /// sphere holds no contact with it, so none can start before the next one (a
+  /// wall's distance changes no faster than the sphere moves, at most half the
   /// skin). 1 when unknown (added since, or restored from a checkpoint).
   std::vector<uint8_t> may_touch_wall_;
   // Scratch of a build or an append: a driven body at rest, each sphere's reach.

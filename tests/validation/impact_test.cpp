@@ -158,17 +158,22 @@ TEST(WallImpact, SphereFromManySkinsAwayHitsEachWallShapeWithItsRestitution) {
   // plus the skin of a wall at the last neighbor rebuild. A sphere that starts five
   // radii off (several skins) must still meet each shape and leave it at e = 0.6,
   // as one started at the wall does (HertzImpact.DampedRestitutionIsTheInput).
+  // The flags are kept per wall: on the platform (face and side, as the repose
+  // scene has it) the side, the second wall, is out of reach at the start.
   const double r = 300e-6, speed = 0.767, gap = 5.0 * r, platform_r = 5e-3;
+  const Wall face{DiscWall{Vec3::Zero(), Vec3::UnitZ(), platform_r}, 1};
+  const Wall side{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), platform_r, -5e-3, 0.0}, 1};
   struct Case {
     const char* name;
-    Wall wall;
+    std::vector<Wall> walls;
     Vec3 start, direction;
   };
   const std::vector<Case> cases = {
-      {"plane", Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 1}, Vec3(0, 0, r + gap), -Vec3::UnitZ()},
-      {"disc", Wall{DiscWall{Vec3::Zero(), Vec3::UnitZ(), platform_r}, 1}, Vec3(1e-3, 0, r + gap), -Vec3::UnitZ()},
-      {"cylinder side", Wall{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), platform_r, -5e-3, 0.0}, 1},
-       Vec3(platform_r + r + gap, 0, -2.5e-3), -Vec3::UnitX()},
+      {"plane", {Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 1}}, Vec3(0, 0, r + gap), -Vec3::UnitZ()},
+      {"disc", {face}, Vec3(1e-3, 0, r + gap), -Vec3::UnitZ()},
+      {"cylinder side", {side}, Vec3(platform_r + r + gap, 0, -2.5e-3), -Vec3::UnitX()},
+      {"platform's side", {face, side}, Vec3(platform_r + r + gap, 0, -2.5e-3), -Vec3::UnitX()},
+      {"platform's face", {face, side}, Vec3(1e-3, 0, r + gap), -Vec3::UnitZ()},
   };
   for (const auto& c : cases) {
     SimulationConfig config;
@@ -181,7 +186,7 @@ TEST(WallImpact, SphereFromManySkinsAwayHitsEachWallShapeWithItsRestitution) {
     InteractionTable table({kIce, kAsa});
     table.set(0, 1, {0.0, 0.1, 0.0, 0.6});
     Simulation sim(config, table);
-    sim.add_wall(c.wall);
+    for (const auto& wall : c.walls) sim.add_wall(wall);
     sim.add_sphere(c.start, speed * c.direction, r, 0);
     const double flight_s = 2.0 * gap / speed;
     while (sim.time_s() < flight_s) sim.step();
