@@ -23,10 +23,13 @@ WallProximity wall_proximity(const Wall& wall, const Vec3& c) {
   if (const auto* d = std::get_if<DiscWall>(&wall.shape)) {
     const double h = (c - d->center).dot(d->normal);
     Vec3 radial = c - d->center - h * d->normal;
-    const double r = radial.norm();
-    if (r > d->radius_m) radial *= d->radius_m / r;
-    const Vec3 fallback = h >= 0.0 ? d->normal : Vec3(-d->normal);
-    return from_closest_point(c, d->center + radial, fallback);
+    const double r2 = radial.squaredNorm();
+    const Vec3 face_normal = h >= 0.0 ? d->normal : Vec3(-d->normal);
+    // Over the face the closest point is the centre's foot: |h| along the face's
+    // normal, exactly, without the roots and the division of the rim's case.
+    if (r2 <= d->radius_m * d->radius_m) return {std::abs(h), face_normal};
+    radial *= d->radius_m / std::sqrt(r2);
+    return from_closest_point(c, d->center + radial, face_normal);
   }
   const auto& cyl = std::get<CylinderWall>(wall.shape);
   const double s = (c - cyl.base).dot(cyl.axis);
