@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "server/dem/forces/drag.h"
 #include "server/dem/scenes/repose.h"
 #include "server/dem/simulation.h"
 #include "server/dem/timestep.h"
@@ -103,6 +104,28 @@ void BM_FrozenBed(benchmark::State& state) {
   state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_FrozenBed)->ArgNames({"particles"})->Arg(10000)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+// Air drag on one body (eqs. 2.22-2.25): grains of the thesis's sizes falling at
+// 0-1.5 m/s (Re up to about 100), one in ten at rest (Stokes).
+void BM_DragForce(benchmark::State& state) {
+  constexpr size_t kBodies = 4096;
+  std::vector<Vec3> velocity(kBodies);
+  std::vector<double> radius(kBodies);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> sideways(-0.05, 0.05), down(0.0, 1.5);
+  for (size_t i = 0; i < kBodies; ++i) {
+    velocity[i] = i % 10 == 0 ? Vec3(sideways(rng) * 1e-3, 0, 0) : Vec3(sideways(rng), sideways(rng), -down(rng));
+    radius[i] = 225e-6 + 190e-6 * static_cast<double>(i % 5) / 4.0;
+  }
+  const Drag drag{DragParams{}};
+  for (auto _ : state) {
+    Vec3 total = Vec3::Zero();
+    for (size_t i = 0; i < kBodies; ++i) total += drag.force(velocity[i], radius[i]);
+    benchmark::DoNotOptimize(total);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * kBodies));
+}
+BENCHMARK(BM_DragForce)->Unit(benchmark::kMicrosecond);
 
 // A pouring pile: the quick preset for its first `max_time` simulated seconds,
 // against fall height (mm) and platform diameter (mm).
