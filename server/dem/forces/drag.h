@@ -18,9 +18,10 @@ struct DragParams {
 /// 0.5 rho_air C_D pi R^2 |u| u (u = v_air - v, eqs. 2.22, 2.25) is computed in
 /// Stokes' form: since C_D = 24/Re (1 + 0.15 Re^0.687) below Re = 1000 (eq. 2.23),
 /// it equals 6 pi mu_air R u (1 + 0.15 Re^0.687), and Re^0.687 = (Re^2)^0.3435.
-/// So neither |u| nor a division is needed, only pow where Re > 0.5: the root,
-/// the two divisions and pow of the first form were a fifth of the `quick`
-/// preset's time (docs/performance.md, twelfth round).
+/// So neither |u| nor a division is needed, only exp and log where Re > 0.5
+/// (glibc's pair takes 8 ns where its pow takes 10.5): the root, the two
+/// divisions and pow of the first form were a fifth of the `quick` preset's
+/// time (docs/performance.md, twelfth round).
 class Drag {
  public:
   explicit Drag(const DragParams& p)
@@ -38,7 +39,8 @@ class Drag {
     if (re2 >= kNewtonReynolds * kNewtonReynolds) {
       return (newton_per_radius2_ * radius_m * radius_m * std::sqrt(u2)) * u;
     }
-    const double correction = re2 > kStokesReynolds * kStokesReynolds ? 1.0 + 0.15 * std::exp(0.5 * 0.687 * std::log(re2)) : 1.0;
+    double correction = 1.0;
+    if (re2 > kStokesReynolds * kStokesReynolds) correction += 0.15 * std::exp(0.5 * 0.687 * std::log(re2));
     return (stokes_per_radius_ * radius_m * correction) * u;
   }
 
