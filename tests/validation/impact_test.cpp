@@ -197,3 +197,35 @@ TEST(WallImpact, SphereFromManySkinsAwayHitsEachWallShapeWithItsRestitution) {
     EXPECT_NEAR(v_normal / speed, 0.6, 1e-3) << c.name;
   }
 }
+
+TEST(WallImpact, AWallAddedDuringTheRunLeavesTheOtherWallsContactsAsTheyWere) {
+  // Wall contact histories are kept per sphere and wall. Two spheres rest on a 5°
+  // slope, held by their tangential springs and rolling friction; a far wall
+  // added halfway must not move any history to another sphere or wall: the run
+  // goes on to the bit as the run without it.
+  const double r = 300e-6, slope_rad = 5.0 * kPi / 180.0;
+  const Vec3 up_slope_normal(std::sin(slope_rad), 0.0, std::cos(slope_rad));
+  auto run = [&](bool add_far_wall) {
+    SimulationConfig config;
+    config.contact.adhesion = contact::AdhesionKind::kNone;
+    config.contact.restitution = contact::RestitutionKind::kConstant;
+    config.threads = 1;
+    config.time_step_s = 0.1 * rayleigh_time_step_s(r, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
+    InteractionTable table({kIce, kAsa});
+    table.set(0, 1, {0.0, 0.5, 0.2, 0.5});
+    Simulation sim(config, table);
+    sim.add_wall(Wall{PlaneWall{Vec3::Zero(), up_slope_normal}, 1});
+    sim.add_sphere(r * up_slope_normal, Vec3::Zero(), r, 0);
+    sim.add_sphere(r * up_slope_normal + Vec3(0, 5 * r, 0), Vec3::Zero(), r, 0);
+    for (int i = 0; i < 3000; ++i) sim.step();
+    if (add_far_wall) sim.add_wall(Wall{PlaneWall{Vec3(0, 0, 0.1), -Vec3::UnitZ()}, 1});
+    for (int i = 0; i < 3000; ++i) sim.step();
+    return std::vector<Vec3>{sim.bodies().pos[0], sim.bodies().pos[1], sim.bodies().vel[0], sim.bodies().vel[1]};
+  };
+  const auto without = run(false);
+  const auto with = run(true);
+  for (size_t k = 0; k < without.size(); ++k) EXPECT_EQ(with[k], without[k]) << k;
+  // Held: neither slid down the slope by as much as a thousandth of its radius.
+  EXPECT_LT((without[0] - r * up_slope_normal).norm(), 1e-3 * r);
+  EXPECT_LT((without[1] - r * up_slope_normal - Vec3(0, 5 * r, 0)).norm(), 1e-3 * r);
+}
