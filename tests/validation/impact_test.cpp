@@ -34,6 +34,18 @@ ImpactScene hertz_scene(double restitution, double speed) {
 }
 
 double sphere_mass(double r) { return kIce.density_kg_m3 * 4.0 / 3.0 * kPi * r * r * r; }
+
+// Ice spheres of radius r on ASA walls: no adhesion, constant restitution, one
+// thread, `step_fraction` of the Rayleigh step.
+SimulationConfig wall_contact_config(double r, double step_fraction) {
+  SimulationConfig config;
+  config.contact.adhesion = contact::AdhesionKind::kNone;
+  config.contact.restitution = contact::RestitutionKind::kConstant;
+  config.threads = 1;
+  config.time_step_s =
+      step_fraction * rayleigh_time_step_s(r, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
+  return config;
+}
 }  // namespace
 
 TEST(HertzImpact, UndampedMatchesContactTimeOverlapAndRestitution) {
@@ -176,13 +188,9 @@ TEST(WallImpact, SphereFromManySkinsAwayHitsEachWallShapeWithItsRestitution) {
       {"platform's face", {face, side}, Vec3(1e-3, 0, r + gap), -Vec3::UnitZ()},
   };
   for (const auto& c : cases) {
-    SimulationConfig config;
+    SimulationConfig config = wall_contact_config(r, 0.05);
     config.gravity_m_s2 = Vec3::Zero();
-    config.contact.adhesion = contact::AdhesionKind::kNone;
-    config.contact.restitution = contact::RestitutionKind::kConstant;
     config.contact.rolling = contact::RollingKind::kNone;
-    config.threads = 1;
-    config.time_step_s = 0.05 * rayleigh_time_step_s(r, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
     InteractionTable table({kIce, kAsa});
     table.set(0, 1, {0.0, 0.1, 0.0, 0.6});
     Simulation sim(config, table);
@@ -206,14 +214,9 @@ TEST(WallImpact, AWallAddedDuringTheRunLeavesTheOtherWallsContactsAsTheyWere) {
   const double r = 300e-6, slope_rad = 5.0 * kPi / 180.0;
   const Vec3 up_slope_normal(std::sin(slope_rad), 0.0, std::cos(slope_rad));
   auto run = [&](bool add_far_wall) {
-    SimulationConfig config;
-    config.contact.adhesion = contact::AdhesionKind::kNone;
-    config.contact.restitution = contact::RestitutionKind::kConstant;
-    config.threads = 1;
-    config.time_step_s = 0.1 * rayleigh_time_step_s(r, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
     InteractionTable table({kIce, kAsa});
     table.set(0, 1, {0.0, 0.5, 0.2, 0.5});
-    Simulation sim(config, table);
+    Simulation sim(wall_contact_config(r, 0.1), table);
     sim.add_wall(Wall{PlaneWall{Vec3::Zero(), up_slope_normal}, 1});
     sim.add_sphere(r * up_slope_normal, Vec3::Zero(), r, 0);
     sim.add_sphere(r * up_slope_normal + Vec3(0, 5 * r, 0), Vec3::Zero(), r, 0);
