@@ -293,16 +293,14 @@ size_t Simulation::add_wall(const Wall& wall) {
   // The wall contacts' histories are laid out sphere by sphere (i * walls + w):
   // each sphere gains an empty one for the new wall and keeps its own for the others.
   const size_t ns = spheres_.size(), nw = walls_.size();
-  if (!wall_states_.empty()) {
-    ensure_wall_states();
-    std::vector<contact::ContactState> states;
-    states.reserve(ns * (nw + 1));
-    for (size_t i = 0; i < ns; ++i) {
-      states.insert(states.end(), wall_states_.begin() + i * nw, wall_states_.begin() + (i + 1) * nw);
-      states.emplace_back();
-    }
-    wall_states_ = std::move(states);
+  ensure_wall_states();
+  std::vector<contact::ContactState> states;
+  states.reserve(ns * (nw + 1));
+  for (size_t i = 0; i < ns; ++i) {
+    states.insert(states.end(), wall_states_.begin() + i * nw, wall_states_.begin() + (i + 1) * nw);
+    states.emplace_back();
   }
+  wall_states_ = std::move(states);
   walls_.push_back(wall);
   may_touch_wall_.assign(ns * walls_.size(), 1);
   return walls_.size() - 1;
