@@ -13,7 +13,21 @@
 
 namespace snowpile::dem {
 
-/// body(i) for every i in [0, n), statically split over `threads` threads.
+/// One of the two index ranges a thread takes from bounds of 2 threads + 1
+/// entries (VerletList::split_rows): [bounds[t], bounds[t + 1]) from the front,
+/// [bounds[2 threads - 1 - t], bounds[2 threads - t]) from the back.
+struct IndexRange {
+  size_t begin;
+  size_t end;
+};
+inline IndexRange thread_range(const size_t* bounds, int threads, int t, int part) {
+  return part == 0 ? IndexRange{bounds[t], bounds[t + 1]}
+                   : IndexRange{bounds[2 * threads - 1 - t], bounds[2 * threads - t]};
+}
+
+/// body(i) for every i of thread t's two ranges, on thread t of `threads`: a
+/// per-body pass that takes on each thread the bodies that thread's contacts
+/// touch, so that each thread reads what it wrote.
 /// Flattened: with two call sites gcc kept `body` out of line, a call per index
 /// that reloaded every array's address. Each thread calls a copy of `body` of its
 /// own: the caller's closure lives where a store through the arrays it captures
@@ -21,17 +35,20 @@ namespace snowpile::dem {
 /// every store; a local copy whose address never escapes it may keep in
 /// registers (3% of the small pile, docs/performance.md, ninth profile round).
 template <class Body>
-[[gnu::flatten]] void parallel_for(size_t n, int threads, const Body& body) {
+[[gnu::flatten]] void parallel_ranges(const size_t* bounds, int threads, const Body& body) {
   if (threads <= 1) {
     const Body local = body;
-    for (size_t i = 0; i < n; ++i) local(i);
+    for (size_t i = bounds[0]; i < bounds[2]; ++i) local(i);
     return;
   }
 #pragma omp parallel num_threads(threads)
   {
     const Body local = body;
-#pragma omp for schedule(static)
-    for (size_t i = 0; i < n; ++i) local(i);
+    const int t = omp_get_thread_num();
+    for (int part = 0; part < 2; ++part) {
+      const IndexRange r = thread_range(bounds, threads, t, part);
+      for (size_t i = r.begin; i < r.end; ++i) local(i);
+    }
   }
 }
 

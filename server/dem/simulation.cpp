@@ -329,9 +329,33 @@ int Simulation::thread_count() const { return config_.threads > 0 ? config_.thre
 
 int Simulation::body_threads() const { return bodies_.size() >= kParallelBodies ? thread_count() : 1; }
 
+const size_t* Simulation::body_ranges(int threads) {
+  // A thread's drift, reduction and kick take the bodies its contacts read and
+  // write. With the bodies halved instead, the second thread's contacts read
+  // positions and wrote forces that the first thread's passes had just written:
+  // on the thesis scene the second thread spent twice as long around its
+  // contacts as the first (docs/performance.md, thirteenth round). Bodies added
+  // since go to the first thread's back range; with no split for this many
+  // threads, the bodies are halved.
+  const size_t nb = bodies_.size();
+  const size_t count = 2 * static_cast<size_t>(threads) + 1;
+  auto& bounds = body_bounds_;
+  if (thread_body_bounds_.size() == count) {
+    bounds = thread_body_bounds_;
+  } else {
+    bounds.resize(count);
+    for (size_t k = 0; k < count; ++k) bounds[k] = std::min(k, static_cast<size_t>(threads)) * nb / threads;
+  }
+  bounds[0] = 0;
+  for (size_t k = 1; k < count; ++k) bounds[k] = std::clamp(bounds[k], bounds[k - 1], nb);
+  bounds[count - 1] = nb;
+  return bounds.data();
+}
+
 void Simulation::update_sphere_positions() {
   const MemberSphereArrays members(bodies_, spheres_);
-  parallel_for(bodies_.size(), body_threads(), [=](size_t b) { place_member_spheres(members, b); });
+  const int threads = body_threads();
+  parallel_ranges(body_ranges(threads), threads, [=](size_t b) { place_member_spheres(members, b); });
 }
 
 void Simulation::ensure_wall_states() {
@@ -423,18 +447,34 @@ void Simulation::compute_forces() {
   }
   // Per-thread force buffers stay zero between passes: each thread adds into
   // its own, notes the range of bodies it touched, and the reduction reads and
-  // clears only those ranges. Spheres are split into contiguous blocks, so on a
-  // large bed each thread touches about its block (memory traffic, not
+  // clears only those ranges. Spheres are split into blocks, two a thread, so on
+  // a large bed each thread touches about its blocks (memory traffic, not
   // arithmetic, limits two threads there: docs/performance.md).
   thread_force_.resize(threads);
   thread_torque_.resize(threads);
   thread_pass_.assign(threads, {});
-  // Each thread takes a contiguous block of spheres holding an equal share of the
-  // listed pairs. In a pour the falling grains, created last, sit at the end of
-  // the index range: equal blocks of spheres gave the first thread 80-100% of the
-  // contacts (docs/performance.md, sixth profile round).
-  auto& block_start = thread_block_start_;
-  neighbors_.split_rows_by_pairs(threads, block_start);
+  // Each thread takes an equal share of the spheres and of the listed pairs, in
+  // two blocks (VerletList::split_rows). In a pour the falling grains, created
+  // last, sit at the end of the index range: equal blocks of spheres gave the
+  // first thread 80-100% of the contacts (docs/performance.md, sixth profile
+  // round), and one block of equal pairs gave the per-body passes of one thread
+  // all the falling grains (thirteenth round).
+  const std::array<uint64_t, 3> row_split_of = {neighbors_.builds(), neighbors_.sphere_count(),
+                                               neighbors_.pair_count()};
+  if (row_split_of != row_split_of_ || thread_row_bounds_.size() != 2 * static_cast<size_t>(threads) + 1) {
+    neighbors_.split_rows(threads, thread_row_bounds_);
+    row_split_of_ = row_split_of;
+  }
+  const size_t* const row_bounds = thread_row_bounds_.data();
+  // The bodies of those spheres (a body's spheres are consecutive).
+  thread_body_bounds_.resize(thread_row_bounds_.size());
+  for (size_t k = 0; k < thread_row_bounds_.size(); ++k) {
+    thread_body_bounds_[k] = static_cast<size_t>(
+        std::lower_bound(bodies_.first_sphere.begin(), bodies_.first_sphere.end(), row_bounds[k]) -
+        bodies_.first_sphere.begin());
+  }
+  thread_body_bounds_.back() = nb;
+  const size_t* const body_bounds = thread_body_bounds_.data();
 
   parallel_team(threads, [&](int tid) {
     double max_ratio = 0.0, max_overlap = 0.0;
@@ -457,7 +497,6 @@ void Simulation::compute_forces() {
     auto inv_mass = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0; };
     auto turns = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic; };
 
-    const size_t block_end = block_start[tid + 1];
     // What the quick reject reads, addresses in locals: most listed pairs are
     // apart, and through the vectors each was loaded again after every store.
     const uint32_t* const row_offsets = neighbors_.row_offsets();
@@ -465,123 +504,126 @@ void Simulation::compute_forces() {
     const uint8_t* const holds = neighbors_.holds();
     const Vec3* const sphere_pos = spheres_.pos.data();
     const double* const sphere_radius = spheres_.radius.data();
-    for (size_t i = block_start[tid]; i < block_end; ++i) {
-      const uint32_t bi = spheres_.body[i];
-      const Vec3& pi = sphere_pos[i];
-      const double ri = sphere_radius[i];
-      const uint32_t row_end = row_offsets[i + 1];
-      for (uint32_t k = row_offsets[i]; k < row_end; ++k) {
-        const uint32_t j = partners[k];
-        const Vec3 d = pi - sphere_pos[j];
-        const double rj = sphere_radius[j];
-        const double dist2 = d.squaredNorm();
-        // Quick reject: apart and not holding an attached (JKR) contact.
-        if (!holds[k] && dist2 >= (ri + rj) * (ri + rj)) continue;
-        auto& state = neighbors_.state(k);
-        const uint32_t bj = spheres_.body[j];
-        const bool frozen_i = bodies_.motion[bi] == Motion::kFrozen;
-        const bool frozen_j = bodies_.motion[bj] == Motion::kFrozen;
-        // Neither moves (frozen, or frozen on a fixed platform grain): nothing to
-        // compute. Two driven bodies still interact (the pull-off test measures that).
-        if ((frozen_i || frozen_j) && bodies_.motion[bi] != Motion::kDynamic &&
-            bodies_.motion[bj] != Motion::kDynamic) {
-          continue;
+    for (int part = 0; part < 2; ++part) {
+      const IndexRange rows = thread_range(row_bounds, threads, tid, part);
+      for (size_t i = rows.begin; i < rows.end; ++i) {
+        const uint32_t bi = spheres_.body[i];
+        const Vec3& pi = sphere_pos[i];
+        const double ri = sphere_radius[i];
+        const uint32_t row_end = row_offsets[i + 1];
+        for (uint32_t k = row_offsets[i]; k < row_end; ++k) {
+          const uint32_t j = partners[k];
+          const Vec3 d = pi - sphere_pos[j];
+          const double rj = sphere_radius[j];
+          const double dist2 = d.squaredNorm();
+          // Quick reject: apart and not holding an attached (JKR) contact.
+          if (!holds[k] && dist2 >= (ri + rj) * (ri + rj)) continue;
+          auto& state = neighbors_.state(k);
+          const uint32_t bj = spheres_.body[j];
+          const bool frozen_i = bodies_.motion[bi] == Motion::kFrozen;
+          const bool frozen_j = bodies_.motion[bj] == Motion::kFrozen;
+          // Neither moves (frozen, or frozen on a fixed platform grain): nothing to
+          // compute. Two driven bodies still interact (the pull-off test measures that).
+          if ((frozen_i || frozen_j) && bodies_.motion[bi] != Motion::kDynamic &&
+              bodies_.motion[bj] != Motion::kDynamic) {
+            continue;
+          }
+          const double dist = std::sqrt(dist2);
+          contact::ContactInput in;
+          in.normal = d * (1.0 / dist);
+          in.overlap_m = ri + rj - dist;
+          in.r_eff_m = contact::effective_radius(ri, rj);
+          const double im = inv_mass(bi) + inv_mass(bj);
+          // Two driven bodies: damping sees their real masses.
+          in.m_eff_kg = im > 0.0 ? 1.0 / im : contact::effective_mass(bodies_.mass[bi], bodies_.mass[bj]);
+          in.lever_i_m = ri - 0.5 * in.overlap_m;
+          in.lever_j_m = rj - 0.5 * in.overlap_m;
+          const Vec3 cp = pi - in.lever_i_m * in.normal;
+          const Vec3 arm_i = cp - bodies_.pos[bi];
+          const Vec3 arm_j = cp - bodies_.pos[bj];
+          in.v_rel = (vel_seen[bi] + omega_seen[bi].cross(arm_i)) - (vel_seen[bj] + omega_seen[bj].cross(arm_j));
+          // Under classic Verlet the dashpots see the same velocities as the springs.
+          in.slip_rel = estimate ? Vec3((bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
+                                        (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j)))
+                                 : in.v_rel;
+          in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
+          // 1 / (I + m l^2) of each body about the contact point (0 when it cannot
+          // turn), for the laws that read it: two divisions a contact otherwise.
+          const double ri_inv = lever_inertia && turns(bi)
+                                    ? 1.0 / (scalar_inertia(bodies_.inertia[bi]) +
+                                             bodies_.mass[bi] * in.lever_i_m * in.lever_i_m)
+                                    : 0.0;
+          const double rj_inv = lever_inertia && turns(bj)
+                                    ? 1.0 / (scalar_inertia(bodies_.inertia[bj]) +
+                                             bodies_.mass[bj] * in.lever_j_m * in.lever_j_m)
+                                    : 0.0;
+          in.rolling_inertia_kg_m2 = epsd && (ri_inv + rj_inv) > 0.0 ? 1.0 / (ri_inv + rj_inv) : kInf;
+          // Rolling couples spin to translation through the contact: the moment that
+          // stops the relative rolling in one step acts on I + m l^2 of each body.
+          in.rolling_compliance = in.lever_i_m * ri_inv + in.lever_j_m * rj_inv;
+          in.dt_s = dt;
+          const auto& pair = interactions_.pair(spheres_.material[i], spheres_.material[j]);
+          const bool was_active = state.active;
+          const auto out = contact::evaluate_contact(options, pair, in, state);
+          neighbors_.note_contact(k, state.active);
+          if (!out.in_contact) continue;
+          ++active;
+          if (frozen_i != frozen_j && (!was_active || in.v_rel.norm() > wake_speed_m_s_)) {
+            // A moving body hits or rubs a frozen one: it wakes next step.
+  #pragma omp atomic write
+            wake_[frozen_i ? bi : bj] = 1;
+            ++flagged;
+          }
+          // Divide only for a new largest ratio.
+          const double r_min = std::min(ri, rj);
+          if (in.overlap_m > max_ratio * r_min) max_ratio = in.overlap_m / r_min;
+          max_overlap = std::max(max_overlap, in.overlap_m);
+          touched_lo = std::min(touched_lo, std::min(bi, bj));
+          touched_hi = std::max(touched_hi, std::max(bi, bj));
+          force[bi] += out.force_on_i;
+          force[bj] -= out.force_on_i;
+          torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
+          torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
         }
-        const double dist = std::sqrt(dist2);
-        contact::ContactInput in;
-        in.normal = d * (1.0 / dist);
-        in.overlap_m = ri + rj - dist;
-        in.r_eff_m = contact::effective_radius(ri, rj);
-        const double im = inv_mass(bi) + inv_mass(bj);
-        // Two driven bodies: damping sees their real masses.
-        in.m_eff_kg = im > 0.0 ? 1.0 / im : contact::effective_mass(bodies_.mass[bi], bodies_.mass[bj]);
-        in.lever_i_m = ri - 0.5 * in.overlap_m;
-        in.lever_j_m = rj - 0.5 * in.overlap_m;
-        const Vec3 cp = pi - in.lever_i_m * in.normal;
-        const Vec3 arm_i = cp - bodies_.pos[bi];
-        const Vec3 arm_j = cp - bodies_.pos[bj];
-        in.v_rel = (vel_seen[bi] + omega_seen[bi].cross(arm_i)) - (vel_seen[bj] + omega_seen[bj].cross(arm_j));
-        // Under classic Verlet the dashpots see the same velocities as the springs.
-        in.slip_rel = estimate ? Vec3((bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
-                                      (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j)))
-                               : in.v_rel;
-        in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
-        // 1 / (I + m l^2) of each body about the contact point (0 when it cannot
-        // turn), for the laws that read it: two divisions a contact otherwise.
-        const double ri_inv = lever_inertia && turns(bi)
-                                  ? 1.0 / (scalar_inertia(bodies_.inertia[bi]) +
-                                           bodies_.mass[bi] * in.lever_i_m * in.lever_i_m)
-                                  : 0.0;
-        const double rj_inv = lever_inertia && turns(bj)
-                                  ? 1.0 / (scalar_inertia(bodies_.inertia[bj]) +
-                                           bodies_.mass[bj] * in.lever_j_m * in.lever_j_m)
-                                  : 0.0;
-        in.rolling_inertia_kg_m2 = epsd && (ri_inv + rj_inv) > 0.0 ? 1.0 / (ri_inv + rj_inv) : kInf;
-        // Rolling couples spin to translation through the contact: the moment that
-        // stops the relative rolling in one step acts on I + m l^2 of each body.
-        in.rolling_compliance = in.lever_i_m * ri_inv + in.lever_j_m * rj_inv;
-        in.dt_s = dt;
-        const auto& pair = interactions_.pair(spheres_.material[i], spheres_.material[j]);
-        const bool was_active = state.active;
-        const auto out = contact::evaluate_contact(options, pair, in, state);
-        neighbors_.note_contact(k, state.active);
-        if (!out.in_contact) continue;
-        ++active;
-        if (frozen_i != frozen_j && (!was_active || in.v_rel.norm() > wake_speed_m_s_)) {
-          // A moving body hits or rubs a frozen one: it wakes next step.
-#pragma omp atomic write
-          wake_[frozen_i ? bi : bj] = 1;
-          ++flagged;
+        // Only the walls the sphere may touch before the next build: a grain on
+        // the platform's face skips its side, a wall search of two roots and two
+        // divisions a step (docs/performance.md, twelfth round). The flags first,
+        // the body's motion one load further.
+        const uint8_t* const may_touch = may_touch_wall_.data() + i * nw;
+        for (size_t w = 0; w < nw; ++w) {
+          if (!may_touch[w]) continue;
+          if (bodies_.motion[bi] == Motion::kFrozen) break;
+          auto& state = wall_states_[i * nw + w];
+          const WallProximity prox = wall_proximity(walls_[w], pi);
+          if (!state.active && prox.distance_m >= ri) continue;
+          contact::ContactInput in;
+          in.normal = prox.normal;
+          in.overlap_m = ri - prox.distance_m;
+          in.r_eff_m = ri;
+          in.m_eff_kg = bodies_.mass[bi];
+          in.lever_i_m = ri - 0.5 * in.overlap_m;
+          in.lever_j_m = 0.0;
+          const Vec3 cp = pi - in.lever_i_m * in.normal;
+          const Vec3 arm_i = cp - bodies_.pos[bi];
+          in.v_rel = vel_seen[bi] + omega_seen[bi].cross(arm_i);
+          in.slip_rel = estimate ? Vec3(bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) : in.v_rel;
+          in.omega_rel = bodies_.omega[bi];
+          const bool turns_i = turns(bi);
+          in.rolling_inertia_kg_m2 =
+              turns_i ? scalar_inertia(bodies_.inertia[bi]) + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
+          in.rolling_compliance = turns_i ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
+          in.dt_s = dt;
+          const auto& pair = interactions_.pair(spheres_.material[i], walls_[w].material);
+          const auto out = contact::evaluate_contact(options, pair, in, state);
+          if (!out.in_contact) continue;
+          ++active;
+          if (in.overlap_m > max_ratio * ri) max_ratio = in.overlap_m / ri;
+          max_overlap = std::max(max_overlap, in.overlap_m);
+          touched_lo = std::min(touched_lo, bi);
+          touched_hi = std::max(touched_hi, bi);
+          force[bi] += out.force_on_i;
+          torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
         }
-        // Divide only for a new largest ratio.
-        const double r_min = std::min(ri, rj);
-        if (in.overlap_m > max_ratio * r_min) max_ratio = in.overlap_m / r_min;
-        max_overlap = std::max(max_overlap, in.overlap_m);
-        touched_lo = std::min(touched_lo, std::min(bi, bj));
-        touched_hi = std::max(touched_hi, std::max(bi, bj));
-        force[bi] += out.force_on_i;
-        force[bj] -= out.force_on_i;
-        torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
-        torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
-      }
-      // Only the walls the sphere may touch before the next build: a grain on
-      // the platform's face skips its side, a wall search of two roots and two
-      // divisions a step (docs/performance.md, twelfth round). The flags first,
-      // the body's motion one load further.
-      const uint8_t* const may_touch = may_touch_wall_.data() + i * nw;
-      for (size_t w = 0; w < nw; ++w) {
-        if (!may_touch[w]) continue;
-        if (bodies_.motion[bi] == Motion::kFrozen) break;
-        auto& state = wall_states_[i * nw + w];
-        const WallProximity prox = wall_proximity(walls_[w], pi);
-        if (!state.active && prox.distance_m >= ri) continue;
-        contact::ContactInput in;
-        in.normal = prox.normal;
-        in.overlap_m = ri - prox.distance_m;
-        in.r_eff_m = ri;
-        in.m_eff_kg = bodies_.mass[bi];
-        in.lever_i_m = ri - 0.5 * in.overlap_m;
-        in.lever_j_m = 0.0;
-        const Vec3 cp = pi - in.lever_i_m * in.normal;
-        const Vec3 arm_i = cp - bodies_.pos[bi];
-        in.v_rel = vel_seen[bi] + omega_seen[bi].cross(arm_i);
-        in.slip_rel = estimate ? Vec3(bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) : in.v_rel;
-        in.omega_rel = bodies_.omega[bi];
-        const bool turns_i = turns(bi);
-        in.rolling_inertia_kg_m2 =
-            turns_i ? scalar_inertia(bodies_.inertia[bi]) + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
-        in.rolling_compliance = turns_i ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
-        in.dt_s = dt;
-        const auto& pair = interactions_.pair(spheres_.material[i], walls_[w].material);
-        const auto out = contact::evaluate_contact(options, pair, in, state);
-        if (!out.in_contact) continue;
-        ++active;
-        if (in.overlap_m > max_ratio * ri) max_ratio = in.overlap_m / ri;
-        max_overlap = std::max(max_overlap, in.overlap_m);
-        touched_lo = std::min(touched_lo, bi);
-        touched_hi = std::max(touched_hi, bi);
-        force[bi] += out.force_on_i;
-        torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
       }
     }
     thread_pass_[tid].touched_lo = touched_lo;
@@ -594,8 +636,11 @@ void Simulation::compute_forces() {
     auto reduce = [&]<int kThreads>() {
       const ForceReduction<ThreadForcePass, kThreads> body_force(thread_pass_.data(), threads, bodies_,
                                                                  vel_seen.data(), config_);
-#pragma omp for schedule(static)
-      for (size_t b = 0; b < nb; ++b) health += body_force(b);
+      for (int part = 0; part < 2; ++part) {
+        const IndexRange bodies = thread_range(body_bounds, threads, tid, part);
+        for (size_t b = bodies.begin; b < bodies.end; ++b) health += body_force(b);
+      }
+#pragma omp barrier
     };
     if (threads == 1) {
       reduce.template operator()<1>();
@@ -903,7 +948,8 @@ void Simulation::step() {
   Vec3* const omega_est = omega_est_.data();
   const KickArrays drift(bodies_);
   const MemberSphereArrays members(bodies_, spheres_);
-  parallel_for(nb, body_threads(), [=, this](size_t b) {
+  const int drift_threads = body_threads();
+  parallel_ranges(body_ranges(drift_threads), drift_threads, [=, this](size_t b) {
     switch (drift.motion[b]) {
       case Motion::kFrozen:
         break;
@@ -942,7 +988,8 @@ void Simulation::step() {
   wake_flagged();
   // Again: a rebuild may have reordered the bodies.
   const KickArrays kick(bodies_);
-  parallel_for(nb, body_threads(), [=, this](size_t b) {
+  const int kick_threads = body_threads();
+  parallel_ranges(body_ranges(kick_threads), kick_threads, [=, this](size_t b) {
     if (kick.motion[b] != Motion::kDynamic) return;
     const HalfKick k = half_kick(kick, bodies_, b, dt);
     kick.vel[b] = k.vel;

@@ -2,6 +2,7 @@
 /// The DEM engine: bodies, walls, neighbor list and the step loop. It never prints;
 /// progress goes to an observer and faults end the run with a typed error.
 #include <atomic>
+#include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -155,6 +156,9 @@ class Simulation {
   int thread_count() const;
   /// Threads for the per-body passes: one below kParallelBodies bodies.
   int body_threads() const;
+  /// Bounds (parallel_ranges) of each thread's bodies in a per-body pass: the
+  /// bodies of its spheres in the last force pass, fitted to the present bodies.
+  const size_t* body_ranges(int threads);
   double smallest_radius_m() const;  // of the spheres; infinity with none
   void adapt_skin();
   /// Fills fixed_sphere_ and reach_m_ for the spheres from `first` on, as the
@@ -214,7 +218,12 @@ class Simulation {
     uint32_t wake_flags = 0;  // frozen bodies it flagged to wake
   };
   std::vector<ThreadForcePass> thread_pass_;
-  std::vector<size_t> thread_block_start_;  // first sphere of each thread's block, then the count
+  // Each thread's spheres in the force loop (VerletList::split_rows), split again
+  // only when the list changed: at this build, this many spheres and pairs.
+  std::vector<size_t> thread_row_bounds_;
+  std::array<uint64_t, 3> row_split_of_ = {UINT64_MAX, 0, 0};
+  std::vector<size_t> thread_body_bounds_;  // the bodies of those spheres
+  std::vector<size_t> body_bounds_;         // the same fitted to the present bodies (body_ranges)
   SimulationStats stats_;
   bool forces_ready_ = false;
   double energy_reference_j_ = 0.0;  // E at start plus energy put in since

@@ -79,10 +79,14 @@ TEST(VerletList, RemapAfterARemovalKeepsThePairsAsTheyWere) {
 }
 
 // Twenty spheres in one tight cluster (every two of them a pair: row i holds 19 - i)
-// and twenty far apart (none). Two parts of equal pairs: rows 0-5 hold 19 + ... + 14 =
-// 99 of the 190, the first row whose pairs start at 95 or later being row 6 (85 before
-// it, 99 before row 7). Halving the rows instead would give one part all 190.
-TEST(VerletList, SplitRowsByPairsGivesEachPartAnEqualShareOfThePairs) {
+// and twenty far apart (none). Each thread takes an equal share of the rows, from
+// the front and the back of those left, and as near an equal share of the pairs as
+// whole rows allow. Two threads: rows 0-5 hold 19 + ... + 14 = 99 of the 190 (rows
+// 0-4, 85), so thread 0 takes them and the last 14 rows, thread 1 rows 6-25 (91
+// pairs). Three: 70 (rows 0-3) and 9 empty rows of 13, then 65 (rows 4-8) and 8
+// of 13, the last thread the 14 rows left (55). One block of equal pairs a thread
+// would give one of two threads all the empty rows; halving the rows, all pairs.
+TEST(VerletList, SplitRowsGivesEachThreadEqualRowsAndNearlyEqualPairs) {
   const double r = 1e-4;
   Spheres s;
   for (int k = 0; k < 40; ++k) {
@@ -96,11 +100,13 @@ TEST(VerletList, SplitRowsByPairsGivesEachPartAnEqualShareOfThePairs) {
   VerletList list(0.1 * r);
   list.rebuild(s);
   ASSERT_EQ(list.pair_count(), 190u);
-  std::vector<size_t> first_row;
-  list.split_rows_by_pairs(2, first_row);
-  EXPECT_EQ(first_row, (std::vector<size_t>{0, 6, 40}));
-  list.split_rows_by_pairs(1, first_row);
-  EXPECT_EQ(first_row, (std::vector<size_t>{0, 40}));
+  std::vector<size_t> bounds;
+  list.split_rows(2, bounds);
+  EXPECT_EQ(bounds, (std::vector<size_t>{0, 6, 26, 26, 40}));
+  list.split_rows(3, bounds);
+  EXPECT_EQ(bounds, (std::vector<size_t>{0, 4, 9, 23, 23, 31, 40}));
+  list.split_rows(1, bounds);
+  EXPECT_EQ(bounds, (std::vector<size_t>{0, 40, 40}));
 }
 
 // Spheres 0 and 1 fixed (driven bodies at rest), 2 free, all three touching in a

@@ -1,7 +1,8 @@
 // Two threads split the force pass into blocks of spheres holding equal shares
-// of the listed pairs (Simulation::compute_forces). A scene whose pairs crowd
-// into a few of its spheres, as a pour's do, moves on two threads as on one:
-// only the order the forces add up in differs.
+// of the spheres and of the listed pairs, two blocks a thread, and reduce the
+// forces of their blocks' bodies (Simulation::compute_forces). A scene whose
+// pairs crowd into a few of its spheres, as a pour's do, moves on two threads as
+// on one: only the order the forces add up in differs.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -59,10 +60,10 @@ TEST(ForcePass, TwoThreadsSplitByPairsMoveAPourAsOneThreadDoes) {
   }
   EXPECT_EQ(one->stats().active_contacts, 820u);  // the heap's, with the floor
   EXPECT_EQ(three->stats().active_contacts, 820u);
-  // Measured 6e-15 r over the 600 steps. With the first row of the second
-  // thread's block left out it is 7.5e-4 r.
+  // Measured 5.6e-15 r over the 600 steps. With the first row of the second
+  // thread's first block left out it is 7.5e-4 r.
   EXPECT_LT(worst_m, 1e-12 * r);
-  // Three threads: 6.5e-15 r; with the third thread's buffer left out of the
+  // Three threads: 7.2e-15 r; with the third thread's buffer left out of the
   // reduction, 0.05 r.
   EXPECT_LT(worst_three_m, 1e-12 * r);
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -200,15 +201,38 @@ void VerletList::append(const Spheres& spheres, const std::vector<uint8_t>& fixe
   assemble_rows(n);
 }
 
-void VerletList::split_rows_by_pairs(int parts, std::vector<size_t>& first_row) const {
+void VerletList::split_rows(int parts, std::vector<size_t>& bounds) const {
   const size_t rows = sphere_count();
-  first_row.resize(parts + 1);
-  for (int t = 0; t < parts; ++t) {
-    // The first row whose pairs start at the part's share or later.
-    const size_t share = pair_count() * t / parts;
-    first_row[t] = std::lower_bound(offsets_.begin(), offsets_.begin() + rows, share) - offsets_.begin();
+  bounds.assign(2 * parts + 1, rows);
+  bounds[0] = 0;
+  // The rows not yet given are [head, tail). Thread t takes its share of them,
+  // x from the front and the rest from the back, x the count whose pairs come
+  // nearest its share of the pairs left. Pairs are not monotone in x (the back
+  // block shrinks as the front one grows), so every x is tried: one pass over
+  // the rows, rerun only when the list changes (Simulation::compute_forces).
+  size_t head = 0, tail = rows;
+  for (int t = 0; t + 1 < parts; ++t) {
+    const size_t left = static_cast<size_t>(parts - t);
+    const size_t row_share = (tail - head) / left;
+    const double pair_share = static_cast<double>(offsets_[tail] - offsets_[head]) / static_cast<double>(left);
+    size_t best_front = 0;
+    double best_error = std::numeric_limits<double>::infinity();
+    for (size_t front = 0; front <= row_share; ++front) {
+      const size_t back = row_share - front;
+      const double pairs = static_cast<double>(offsets_[head + front] - offsets_[head]) +
+                           static_cast<double>(offsets_[tail] - offsets_[tail - back]);
+      const double error = std::abs(pairs - pair_share);
+      if (error < best_error) {
+        best_error = error;
+        best_front = front;
+      }
+    }
+    head += best_front;
+    tail -= row_share - best_front;
+    bounds[t + 1] = head;
+    bounds[2 * parts - 1 - t] = tail;
   }
-  first_row[parts] = rows;
+  bounds[parts] = tail;
 }
 
 void VerletList::note_contacts_from_states() {

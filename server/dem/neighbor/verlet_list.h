@@ -67,9 +67,14 @@ class VerletList {
   const uint32_t* partners() const { return partners_.data(); }
   const uint8_t* holds() const { return holds_.data(); }
   void note_contact(size_t k, bool holds) { holds_[k] = holds; }
-  /// Splits the rows into `parts` contiguous blocks holding equal shares of the
-  /// pairs (to within one row): part t is rows [first_row[t], first_row[t + 1]).
-  void split_rows_by_pairs(int parts, std::vector<size_t>& first_row) const;
+  /// Splits the rows among `parts` threads so that each takes an equal share of
+  /// the rows and, as near as whole rows allow, of the pairs: thread t takes the
+  /// rows of thread_ranges(bounds, parts, t) (dem/parallel.h), one block from the
+  /// front and one from the back of what the threads before it left. One block
+  /// each could balance only one of the two: the contacts cost by pairs, the
+  /// per-body passes by rows, and a thread's per-body passes should take the
+  /// bodies its contacts touch (docs/performance.md, thirteenth round).
+  void split_rows(int parts, std::vector<size_t>& bounds) const;
   uint64_t builds() const { return builds_; }
 
   void save_state(StateWriter& out) const;
