@@ -391,7 +391,7 @@ void Simulation::rebuild_neighbors() {
   const uint32_t reorder_every = config_.reorder_interval_builds;
   if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
   describe_spheres_to_list(0);
-  neighbors_.rebuild(spheres_, fixed_sphere_, reach_m_);
+  neighbors_.rebuild(spheres_, fixed_sphere_, reach_m_, thread_count());
   const size_t ns = spheres_.size();
   ensure_wall_states();
   const size_t nw = walls_.size();

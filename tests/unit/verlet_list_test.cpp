@@ -212,3 +212,45 @@ TEST(VerletList, FixedFlagsFollowTheirSpheresThroughARemap) {
   EXPECT_NO_THROW(loaded_list.load_state(in));
   EXPECT_EQ(loaded_list.pair_count(), list.pair_count());
 }
+
+// A pour's cloud: a dense heap at the bottom (most of the pairs, in few rows of
+// cells) and grains scattered above, each with its own reach. The cells are
+// searched on one, two and three threads; each thread finds its pairs apart and
+// assemble_rows orders them, so the three lists are the same pair for pair, and
+// a history kept on one thread is kept on the others.
+TEST(VerletList, ARebuildOnMoreThreadsListsTheSamePairsInTheSameOrder) {
+  const double r = 1e-4;
+  Spheres s;
+  std::vector<double> reach;
+  uint32_t seed = 12345;
+  auto uniform = [&seed]() {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<double>(seed >> 8) / 16777216.0;
+  };
+  for (int k = 0; k < 3000; ++k) {
+    const bool heap = k < 2000;
+    const double side = heap ? 20.0 * r : 60.0 * r;
+    s.pos.emplace_back(side * uniform(), side * uniform(), heap ? 12.0 * r * uniform() : 40.0 * r + 200.0 * r * uniform());
+    s.offset.push_back(Vec3::Zero());
+    s.radius.push_back(r * (0.8 + 0.4 * uniform()));
+    s.body.push_back(static_cast<uint32_t>(k));
+    s.material.push_back(0);
+    reach.push_back(r * (0.01 + 0.04 * uniform()));
+  }
+  auto build = [&](int threads) {
+    VerletList list(0.1 * r);
+    list.rebuild(s, {}, reach, 1);
+    list.state(0) = loaded(1e-7);  // a history, carried by the next build
+    list.rebuild(s, {}, reach, threads);
+    return list;
+  };
+  const VerletList one = build(1), two = build(2), three = build(3);
+  ASSERT_GT(one.pair_count(), 10000u);
+  for (const VerletList* other : {&two, &three}) {
+    ASSERT_EQ(other->pair_count(), one.pair_count());
+    ASSERT_EQ(other->sphere_count(), one.sphere_count());
+    for (size_t i = 0; i <= one.sphere_count(); ++i) ASSERT_EQ(other->row_offsets()[i], one.row_offsets()[i]) << i;
+    for (size_t k = 0; k < one.pair_count(); ++k) ASSERT_EQ(other->partners()[k], one.partners()[k]) << k;
+    EXPECT_EQ(other->state(0).tangential_spring_m, loaded(1e-7).tangential_spring_m);
+  }
+}

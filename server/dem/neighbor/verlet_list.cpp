@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "server/dem/parallel.h"
+
 namespace snowpile::dem {
 
 namespace {
@@ -45,7 +47,7 @@ bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
 }
 
 void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed,
-                         const std::vector<double>& reach_m) {
+                         const std::vector<double>& reach_m, int threads) {
   const size_t n = spheres.size();
   auto check_length = [n](size_t length, const char* what) {
     if (length != 0 && length != n) {
@@ -116,15 +118,24 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
   static constexpr int kAhead[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
                                         {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
                                         {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
-  found_pairs_.clear();
-  // Inlined: out of line, the calls were half the rebuild's time.
-  auto consider = [&](uint32_t i, uint32_t j) __attribute__((always_inline)) {
-    if (within_reach(spheres, built_reach_, i, j, spheres.pos[i], spheres.pos[j])) {
-      found_pairs_.emplace_back(std::min(i, j), std::max(i, j));
-    }
-  };
-  for (int cz = 0; cz < nz; ++cz) {
-    for (int cy = 0; cy < ny; ++cy) {
+  // Rows of cells go to the threads as they come free: a pour's pairs crowd into
+  // the rows of its pile. Each thread keeps its pairs apart and assemble_rows
+  // orders them, so the list is the same on any number of threads. On one thread,
+  // the rebuilds took 8.5% of the thesis scene's time at E/1000 on two threads,
+  // two thirds of it in this function (docs/performance.md, thirteenth round).
+  thread_found_pairs_.resize(threads > 1 ? threads - 1 : 0);
+  parallel_team(threads, [&](int tid) {
+    auto& found = tid == 0 ? found_pairs_ : thread_found_pairs_[tid - 1];
+    found.clear();
+    // Inlined: out of line, the calls were half the rebuild's time.
+    auto consider = [&](uint32_t i, uint32_t j) __attribute__((always_inline)) {
+      if (within_reach(spheres, built_reach_, i, j, spheres.pos[i], spheres.pos[j])) {
+        found.emplace_back(std::min(i, j), std::max(i, j));
+      }
+    };
+#pragma omp for schedule(dynamic, 4)
+    for (int row = 0; row < nz * ny; ++row) {
+      const int cz = row / ny, cy = row % ny;
       for (int cx = 0; cx < nx; ++cx) {
         const size_t c = (static_cast<size_t>(cz) * ny + cy) * nx + cx;
         for (uint32_t si = cell_start_[c]; si < cell_start_[c + 1]; ++si) {
@@ -139,7 +150,8 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
         }
       }
     }
-  }
+  });
+  for (const auto& found : thread_found_pairs_) found_pairs_.insert(found_pairs_.end(), found.begin(), found.end());
   assemble_rows(n);
 }
 

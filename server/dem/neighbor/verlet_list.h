@@ -33,9 +33,10 @@ class VerletList {
   /// 0: any move calls for a rebuild). `reach_m` gives each sphere its own reach,
   /// in (0, skin/2] (empty: skin/2 for all), so that grains at rest in a pile need
   /// not list every grain within the skin that falling ones need. History of pairs
-  /// that stay neighbors is kept.
+  /// that stay neighbors is kept. The cells are searched on `threads` threads;
+  /// the list does not depend on how many.
   void rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed = {},
-               const std::vector<double>& reach_m = {});
+               const std::vector<double>& reach_m = {}, int threads = 1);
 
   /// Lists the spheres added since the last build or append (the last
   /// `spheres.size() - sphere_count()`, `fixed` and `reach_m` holding theirs alone)
@@ -98,6 +99,7 @@ class VerletList {
   std::vector<uint32_t> new_offsets_, new_partners_;
   std::vector<contact::ContactState> new_states_;
   std::vector<std::pair<uint32_t, uint32_t>> found_pairs_;
+  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> thread_found_pairs_;  // rebuild: threads after the first
   std::vector<uint8_t> swapped_;  // remap: pairs whose first index becomes the second
 };
 
