@@ -107,6 +107,9 @@ TEST(VerletList, SplitRowsGivesEachThreadEqualRowsAndNearlyEqualPairs) {
   EXPECT_EQ(bounds, (std::vector<size_t>{0, 4, 9, 23, 23, 31, 40}));
   list.split_rows(1, bounds);
   EXPECT_EQ(bounds, (std::vector<size_t>{0, 40, 40}));
+  VerletList never_built(0.1 * r);
+  never_built.split_rows(2, bounds);
+  EXPECT_EQ(bounds, std::vector<size_t>(5, 0));
 }
 
 // Spheres 0 and 1 fixed (driven bodies at rest), 2 free, all three touching in a

@@ -217,6 +217,7 @@ void VerletList::split_rows(int parts, std::vector<size_t>& bounds) const {
   const size_t rows = sphere_count();
   bounds.assign(2 * parts + 1, rows);
   bounds[0] = 0;
+  if (rows == 0) return;  // never built: no offsets to read
   // The rows not yet given are [head, tail). Thread t takes its share of them,
   // x from the front and the rest from the back, x the count whose pairs come
   // nearest its share of the pairs left. Pairs are not monotone in x (the back
