@@ -336,7 +336,7 @@ const size_t* Simulation::body_ranges(int threads) {
   // on the thesis scene the second thread spent twice as long around its
   // contacts as the first (docs/performance.md, thirteenth round). Bodies added
   // since go to the first thread's back range; with no split for this many
-  // threads, the bodies are halved.
+  // threads, each thread takes an equal front range and an empty back one.
   const size_t nb = bodies_.size();
   const size_t count = 2 * static_cast<size_t>(threads) + 1;
   auto& bounds = body_bounds_;
