@@ -331,20 +331,24 @@ int Simulation::body_threads() const { return bodies_.size() >= kParallelBodies 
 
 const size_t* Simulation::body_ranges(int threads) {
   // A thread's drift, reduction and kick take the bodies its contacts read and
-  // write. With the bodies halved instead, the second thread's contacts read
-  // positions and wrote forces that the first thread's passes had just written:
-  // on the thesis scene the second thread spent twice as long around its
+  // write: those of its spheres in the force loop (a body's spheres are
+  // consecutive). With the bodies halved instead, the second thread's contacts
+  // read positions and wrote forces that the first thread's passes had just
+  // written: on the thesis scene the second thread spent twice as long around its
   // contacts as the first (docs/performance.md, thirteenth round). Bodies added
-  // since go to the first thread's back range; with no split for this many
-  // threads, each thread takes an equal front range and an empty back one.
+  // since the split go to the first thread's back range; with no split for this
+  // many threads, each thread takes an equal front range and an empty back one.
   const size_t nb = bodies_.size();
   const size_t count = 2 * static_cast<size_t>(threads) + 1;
   auto& bounds = body_bounds_;
-  if (thread_body_bounds_.size() == count) {
-    bounds = thread_body_bounds_;
-  } else {
-    bounds.resize(count);
-    for (size_t k = 0; k < count; ++k) bounds[k] = std::min(k, static_cast<size_t>(threads)) * nb / threads;
+  bounds.resize(count);
+  const auto& first_sphere = bodies_.first_sphere;
+  const bool split = thread_row_bounds_.size() == count;
+  for (size_t k = 0; k < count; ++k) {
+    bounds[k] = split ? static_cast<size_t>(std::lower_bound(first_sphere.begin(), first_sphere.end(),
+                                                             thread_row_bounds_[k]) -
+                                            first_sphere.begin())
+                      : std::min(k, static_cast<size_t>(threads)) * nb / threads;
   }
   bounds[0] = 0;
   for (size_t k = 1; k < count; ++k) bounds[k] = std::clamp(bounds[k], bounds[k - 1], nb);
@@ -466,15 +470,7 @@ void Simulation::compute_forces() {
     row_split_of_ = row_split_of;
   }
   const size_t* const row_bounds = thread_row_bounds_.data();
-  // The bodies of those spheres (a body's spheres are consecutive).
-  thread_body_bounds_.resize(thread_row_bounds_.size());
-  for (size_t k = 0; k < thread_row_bounds_.size(); ++k) {
-    thread_body_bounds_[k] = static_cast<size_t>(
-        std::lower_bound(bodies_.first_sphere.begin(), bodies_.first_sphere.end(), row_bounds[k]) -
-        bodies_.first_sphere.begin());
-  }
-  thread_body_bounds_.back() = nb;
-  const size_t* const body_bounds = thread_body_bounds_.data();
+  const size_t* const body_bounds = body_ranges(threads);
 
   parallel_team(threads, [&](int tid) {
     double max_ratio = 0.0, max_overlap = 0.0;

@@ -157,7 +157,7 @@ class Simulation {
   /// Threads for the per-body passes: one below kParallelBodies bodies.
   int body_threads() const;
   /// Bounds (parallel_ranges) of each thread's bodies in a per-body pass: the
-  /// bodies of its spheres in the last force pass, fitted to the present bodies.
+  /// bodies of its spheres in the last split of the force loop.
   const size_t* body_ranges(int threads);
   double smallest_radius_m() const;  // of the spheres; infinity with none
   void adapt_skin();
@@ -222,8 +222,7 @@ class Simulation {
   // only when the list changed: at this build, this many spheres and pairs.
   std::vector<size_t> thread_row_bounds_;
   std::array<uint64_t, 3> row_split_of_ = {UINT64_MAX, 0, 0};
-  std::vector<size_t> thread_body_bounds_;  // the bodies of those spheres
-  std::vector<size_t> body_bounds_;         // the same fitted to the present bodies (body_ranges)
+  std::vector<size_t> body_bounds_;  // scratch of body_ranges
   SimulationStats stats_;
   bool forces_ready_ = false;
   double energy_reference_j_ = 0.0;  // E at start plus energy put in since

@@ -27,7 +27,7 @@ class Drag {
   explicit Drag(const DragParams& p)
       : air_velocity_m_s_(p.air_velocity_m_s),
         stokes_per_radius_(6.0 * kPi * p.air_viscosity_pa_s),
-        reynolds_per_speed_radius_(2.0 * p.air_density_kg_m3 / p.air_viscosity_pa_s),
+        reynolds_per_speed_radius_(reynolds(p, 1.0, 1.0)),
         newton_per_radius2_(0.5 * p.air_density_kg_m3 * kNewtonCoefficient * kPi) {}
 
   /// The force on a sphere of radius R moving at v; none at rest.
@@ -61,7 +61,7 @@ class Drag {
   static constexpr double kNewtonCoefficient = 0.44;
   Vec3 air_velocity_m_s_;
   double stokes_per_radius_;          // 6 pi mu_air
-  double reynolds_per_speed_radius_;  // 2 rho_air / mu_air
+  double reynolds_per_speed_radius_;  // Re at 1 m/s and 1 m: 2 rho_air / mu_air
   double newton_per_radius2_;         // 0.5 rho_air 0.44 pi
 };
 

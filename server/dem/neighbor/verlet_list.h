@@ -70,8 +70,8 @@ class VerletList {
   void note_contact(size_t k, bool holds) { holds_[k] = holds; }
   /// Splits the rows among `parts` threads so that each takes an equal share of
   /// the rows and, as near as whole rows allow, of the pairs: thread t takes the
-  /// rows of thread_ranges(bounds, parts, t) (dem/parallel.h), one block from the
-  /// front and one from the back of what the threads before it left. One block
+  /// rows of thread_range(bounds, parts, t, 0) and (..., 1) (dem/parallel.h), one
+  /// block from the front and one from the back of what the threads before it left. One block
   /// each could balance only one of the two: the contacts cost by pairs, the
   /// per-body passes by rows, and a thread's per-body passes should take the
   /// bodies its contacts touch (docs/performance.md, thirteenth round).
