@@ -44,10 +44,6 @@ double adhesion_energy_bound(const InteractionTable& table, const contact::Conta
   return bound;
 }
 
-// Below this many bodies the per-body loops stay on one thread: forking costs
-// more than they do (docs/performance.md, the pouring pile).
-constexpr size_t kParallelBodies = 4096;
-
 // Rebuild intervals (steps) that widen or narrow the adaptive Verlet skin.
 constexpr uint64_t kFrequentRebuildSteps = 40;
 constexpr uint64_t kRareRebuildSteps = 400;

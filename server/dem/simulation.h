@@ -81,6 +81,11 @@ struct SimulationStats {
 
 class Simulation {
  public:
+  /// Below this many bodies the per-body passes (drift, reduction, kick, the
+  /// rebuild check) stay on one thread: forking costs more than they do
+  /// (docs/performance.md, the pouring pile).
+  static constexpr size_t kParallelBodies = 4096;
+
   Simulation(SimulationConfig config, InteractionTable interactions);
 
   /// Adds a sphere body and returns its body index.
