@@ -113,7 +113,7 @@ TEST(ForcePass, TwoThreadsShareThePerBodyPassesOfALargePourAsOneThreadDoes) {
   // Measured 1.1e-14 r over the 300 steps. Here the second thread's back block is
   // empty (the first thread takes the front of the heap and the falling spheres).
   // With the second thread's front block left out of every per-body pass: 24 r;
-  // with the first thread's back block left out of the reduction: 0.013 r; with the rebuild check on two threads
-  // never asking for a build: one build, and 24 r.
+  // with the first thread's back block left out of the reduction: 0.013 r; with
+  // the rebuild check on two threads never asking for a build: one build, 24 r.
   EXPECT_LT(worst_m, 1e-12 * r);
 }
