@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "server/dem/contact/pair_model.h"
 #include "server/dem/forces/drag.h"
 #include "server/dem/scenes/repose.h"
 #include "server/dem/simulation.h"
@@ -126,6 +127,85 @@ void BM_DragForce(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * kBodies));
 }
 BENCHMARK(BM_DragForce)->Unit(benchmark::kMicrosecond);
+
+// One contact law evaluation (contact::evaluate_contact), on its own: 4,096 JKR
+// contacts of 200 um ice grains at E/1000, each breathing in and out around its
+// own resting overlap (0.2 JKR overlap units either way, a 400-step period, with
+// relative velocities and spins in phase), so that the warm-started root moves
+// 1e-4 to 1e-3 of itself a step, as in a pile (docs/performance.md, fourteenth
+// round). The same inputs every run, so that a change to the laws is timed
+// without a change of trajectory. `matched`: the laws set to LAMMPS's
+// (tests/bench/lammps/compare.sh); otherwise the defaults (end-point JKR, CDT
+// rolling, Higa restitution) as the presets use.
+void BM_ContactLaw(benchmark::State& state) {
+  constexpr size_t kContacts = 4096;
+  constexpr double kGrainRadiusM = 200e-6;
+  constexpr int kPeriodSteps = 400;
+  const MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
+  InteractionTable table({ice});
+  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 0.6});
+  const contact::PairParams& pair = table.pair(0, 0);
+  contact::ContactOptions options;
+  if (state.range(0) != 0) {
+    options.jkr_detach = contact::JkrDetachRule::kMaxTension;
+    options.friction_cap = contact::FrictionCapKind::kShiftedPulloff;
+    options.tangential_slip = contact::TangentialSlipKind::kTotalForce;
+    options.rolling = contact::RollingKind::kSds;
+    options.sds_rolling_stiffness_n_m = 1.31;
+    options.sds_rolling_damping_n_s_m = 8.5e-5;
+    options.restitution = contact::RestitutionKind::kConstant;
+  }
+  const double r_eff_m = 0.5 * kGrainRadiusM;
+  const double mass_kg = ice.density_kg_m3 * 4.0 / 3.0 * M_PI * std::pow(kGrainRadiusM, 3);
+  const double inertia_kg_m2 = 0.4 * mass_kg * kGrainRadiusM * kGrainRadiusM;
+  const double about_contact_kg_m2 = inertia_kg_m2 + mass_kg * kGrainRadiusM * kGrainRadiusM;
+  const double overlap_unit_m =
+      contact::JkrAdhesion::overlap_unit_m({pair.e_eff_pa, r_eff_m, pair.work_of_adhesion_j_m2});
+  struct Breathing {
+    double rest_overlap;  // JKR units
+    double cos_phase, sin_phase;
+    Vec3 velocity_m_s, spin_rad_s;  // amplitudes
+  };
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), rest(0.2, 2.5), phase(0.0, 2.0 * M_PI);
+  std::vector<contact::ContactInput> inputs(kContacts);
+  std::vector<Breathing> breathing(kContacts);
+  std::vector<contact::ContactState> states(kContacts);
+  for (size_t k = 0; k < kContacts; ++k) {
+    auto& in = inputs[k];
+    in.normal = Vec3(unit(rng), unit(rng), 1.0).normalized();
+    in.r_eff_m = r_eff_m;
+    in.m_eff_kg = 0.5 * mass_kg;
+    in.rolling_inertia_kg_m2 = 0.5 * about_contact_kg_m2;
+    in.rolling_compliance = 2.0 * kGrainRadiusM / about_contact_kg_m2;
+    in.dt_s = 0.2 * rayleigh_time_step_s(kGrainRadiusM, ice.density_kg_m3, ice.youngs_modulus_pa, ice.poisson_ratio);
+    const double p = phase(rng);
+    breathing[k] = {rest(rng), std::cos(p), std::sin(p), 1e-4 * Vec3(unit(rng), unit(rng), unit(rng)),
+                    0.1 * Vec3(unit(rng), unit(rng), unit(rng))};
+  }
+  // Each step turns every contact's phase by one step of the period.
+  const double turn_cos = std::cos(2.0 * M_PI / kPeriodSteps), turn_sin = std::sin(2.0 * M_PI / kPeriodSteps);
+  for (auto _ : state) {
+    Vec3 total = Vec3::Zero();
+    for (size_t k = 0; k < kContacts; ++k) {
+      auto& b = breathing[k];
+      const double c = b.cos_phase * turn_cos - b.sin_phase * turn_sin;
+      b.sin_phase = b.sin_phase * turn_cos + b.cos_phase * turn_sin;
+      b.cos_phase = c;
+      auto& in = inputs[k];
+      in.overlap_m = (b.rest_overlap + 0.2 * b.sin_phase) * overlap_unit_m;
+      in.lever_i_m = kGrainRadiusM - 0.5 * in.overlap_m;
+      in.lever_j_m = in.lever_i_m;
+      in.v_rel = b.cos_phase * b.velocity_m_s;
+      in.slip_rel = in.v_rel;
+      in.omega_rel = b.cos_phase * b.spin_rad_s;
+      total += contact::evaluate_contact(options, pair, in, states[k]).force_on_i;
+    }
+    benchmark::DoNotOptimize(total);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * kContacts));
+}
+BENCHMARK(BM_ContactLaw)->ArgNames({"matched"})->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // A pouring pile: the quick preset for its first `max_time` simulated seconds,
 // against fall height (mm) and platform diameter (mm).
