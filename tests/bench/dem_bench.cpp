@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "server/dem/contact/effective.h"
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/forces/drag.h"
 #include "server/dem/scenes/repose.h"
@@ -155,8 +156,8 @@ void BM_ContactLaw(benchmark::State& state) {
     options.sds_rolling_damping_n_s_m = 8.5e-5;
     options.restitution = contact::RestitutionKind::kConstant;
   }
-  const double r_eff_m = 0.5 * kGrainRadiusM;
-  const double mass_kg = ice.density_kg_m3 * 4.0 / 3.0 * M_PI * std::pow(kGrainRadiusM, 3);
+  const double r_eff_m = contact::effective_radius(kGrainRadiusM, kGrainRadiusM);
+  const double mass_kg = ice.density_kg_m3 * 4.0 / 3.0 * kPi * std::pow(kGrainRadiusM, 3);
   const double inertia_kg_m2 = 0.4 * mass_kg * kGrainRadiusM * kGrainRadiusM;
   const double about_contact_kg_m2 = inertia_kg_m2 + mass_kg * kGrainRadiusM * kGrainRadiusM;
   const double overlap_unit_m =
@@ -167,7 +168,7 @@ void BM_ContactLaw(benchmark::State& state) {
     Vec3 velocity_m_s, spin_rad_s;  // amplitudes
   };
   std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0), rest(0.2, 2.5), phase(0.0, 2.0 * M_PI);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), rest(0.2, 2.5), phase(0.0, 2.0 * kPi);
   std::vector<contact::ContactInput> inputs(kContacts);
   std::vector<Breathing> breathing(kContacts);
   std::vector<contact::ContactState> states(kContacts);
@@ -175,7 +176,7 @@ void BM_ContactLaw(benchmark::State& state) {
     auto& in = inputs[k];
     in.normal = Vec3(unit(rng), unit(rng), 1.0).normalized();
     in.r_eff_m = r_eff_m;
-    in.m_eff_kg = 0.5 * mass_kg;
+    in.m_eff_kg = contact::effective_mass(mass_kg, mass_kg);
     in.rolling_inertia_kg_m2 = 0.5 * about_contact_kg_m2;
     in.rolling_compliance = 2.0 * kGrainRadiusM / about_contact_kg_m2;
     in.dt_s = 0.2 * rayleigh_time_step_s(kGrainRadiusM, ice.density_kg_m3, ice.youngs_modulus_pa, ice.poisson_ratio);
@@ -184,7 +185,7 @@ void BM_ContactLaw(benchmark::State& state) {
                     0.1 * Vec3(unit(rng), unit(rng), unit(rng))};
   }
   // Each step turns every contact's phase by one step of the period.
-  const double turn_cos = std::cos(2.0 * M_PI / kPeriodSteps), turn_sin = std::sin(2.0 * M_PI / kPeriodSteps);
+  const double turn_cos = std::cos(2.0 * kPi / kPeriodSteps), turn_sin = std::sin(2.0 * kPi / kPeriodSteps);
   for (auto _ : state) {
     Vec3 total = Vec3::Zero();
     for (size_t k = 0; k < kContacts; ++k) {
