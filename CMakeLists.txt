@@ -10,6 +10,17 @@ endif()
 
 option(SNOWPILE_BUILD_TESTS "Build tests" ON)
 option(SNOWPILE_NATIVE "Tune for this CPU (-march=native)" OFF)
+# AVX2 without fused multiply-adds: the same IEEE operations in the same order,
+# so the same results to the bit as the baseline x86-64 build, in 9.6% fewer
+# instructions (three-operand forms spare the register copies of SSE2;
+# docs/performance.md, fifteenth round). -mno-fma also keeps gcc from fusing
+# and Eigen from its multiply-add intrinsics (EIGEN_VECTORIZE_FMA), which
+# -march=native turns on. On by default where the configuring CPU has AVX2, as
+# a build is made where it runs (deploy/setup.sh).
+include(CheckCXXSourceRuns)
+check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
+                      SNOWPILE_CPU_HAS_AVX2)
+option(SNOWPILE_AVX2 "AVX2 without FMA: the baseline build's results, faster" ${SNOWPILE_CPU_HAS_AVX2})
 option(SNOWPILE_FUZZ "Build the libFuzzer targets (clang; the fuzz preset)" OFF)
 
 # The core version is part of a job's identity (DESIGN.md, "The service").
@@ -28,6 +39,11 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(SNOWPILE_NATIVE)
   add_compile_options(-march=native)
+elseif(SNOWPILE_AVX2)
+  add_compile_options(-mavx2 -mno-fma)
+  add_library(snowpile_avx2_guard OBJECT cmake/avx2_guard.cpp)
+  target_compile_options(snowpile_avx2_guard PRIVATE -mno-avx)
+  link_libraries(snowpile_avx2_guard)  # every target below
 endif()
 
 enable_testing()
