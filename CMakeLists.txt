@@ -16,7 +16,7 @@ option(SNOWPILE_NATIVE "Tune for this CPU (-march=native)" OFF)
 # docs/performance.md, fifteenth round). -mno-fma also keeps gcc from fusing
 # and Eigen from its multiply-add intrinsics (EIGEN_VECTORIZE_FMA), which
 # -march=native turns on. On by default where the configuring CPU has AVX2, as
-# a build is made where it runs (deploy/setup.sh).
+# a build is made where it runs (deploy/setup.sh); SNOWPILE_NATIVE overrides it.
 include(CheckCXXSourceRuns)
 check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
                       SNOWPILE_CPU_HAS_AVX2)
