@@ -188,9 +188,9 @@ struct ForceReduction {
     for (int k = 0; k < kThreads; ++k) fixed[k] = team_passes[k];
   }
 
-  // Sets the body's force and torque; returns the sum of their and its
-  // position's components (finite exactly when all are).
-  double operator()(size_t b) const {
+  // Sets the body's force and torque; returns the sum of them and its position,
+  // whose components are finite exactly when all theirs are.
+  Vec3 operator()(size_t b) const {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     const int threads = kThreads > 0 ? kThreads : team_size;
     for (int k = 0; k < threads; ++k) {
@@ -205,7 +205,7 @@ struct ForceReduction {
     if (drag_enabled) f += drag.force(vel_seen[b], volume_radius[b]);
     force[b] = f;
     torque[b] = t;
-    return f.sum() + t.sum() + pos[b].sum();
+    return f + t + pos[b];
   }
 };
 
@@ -628,10 +628,12 @@ void Simulation::compute_forces() {
     auto reduce = [&]<int kThreads>() {
       const ForceReduction<ThreadForcePass, kThreads> body_force(thread_pass_.data(), threads, bodies_,
                                                                  vel_seen.data(), config_);
+      Vec3 health_sum = Vec3::Zero();
       for (int part = 0; part < 2; ++part) {
         const IndexRange bodies = thread_range(body_bounds, threads, tid, part);
-        for (size_t b = bodies.begin; b < bodies.end; ++b) health += body_force(b);
+        for (size_t b = bodies.begin; b < bodies.end; ++b) health_sum += body_force(b);
       }
+      health += health_sum.sum();
 #pragma omp barrier
     };
     if (threads == 1) {
