@@ -81,9 +81,10 @@ struct SimulationStats {
 
 class Simulation {
  public:
-  /// Below this many bodies the per-body passes (drift, reduction, kick, the
-  /// rebuild check) stay on one thread: forking costs more than they do
-  /// (docs/performance.md, the pouring pile).
+  /// Below this many bodies the per-body passes outside the force pass (drift,
+  /// kick, the rebuild check) stay on one thread: forking costs more than they
+  /// do (docs/performance.md, the pouring pile). The force pass's reduction runs
+  /// on its team at any size.
   static constexpr size_t kParallelBodies = 4096;
 
   Simulation(SimulationConfig config, InteractionTable interactions);

@@ -160,6 +160,8 @@ void BM_ContactLaw(benchmark::State& state) {
   const double mass_kg = ice.density_kg_m3 * 4.0 / 3.0 * kPi * std::pow(kGrainRadiusM, 3);
   const double inertia_kg_m2 = 0.4 * mass_kg * kGrainRadiusM * kGrainRadiusM;
   const double about_contact_kg_m2 = inertia_kg_m2 + mass_kg * kGrainRadiusM * kGrainRadiusM;
+  const double dt_s =
+      0.2 * rayleigh_time_step_s(kGrainRadiusM, ice.density_kg_m3, ice.youngs_modulus_pa, ice.poisson_ratio);
   const double overlap_unit_m =
       contact::JkrAdhesion::overlap_unit_m({pair.e_eff_pa, r_eff_m, pair.work_of_adhesion_j_m2});
   struct Breathing {
@@ -179,7 +181,7 @@ void BM_ContactLaw(benchmark::State& state) {
     in.m_eff_kg = contact::effective_mass(mass_kg, mass_kg);
     in.rolling_inertia_kg_m2 = 0.5 * about_contact_kg_m2;
     in.rolling_compliance = 2.0 * kGrainRadiusM / about_contact_kg_m2;
-    in.dt_s = 0.2 * rayleigh_time_step_s(kGrainRadiusM, ice.density_kg_m3, ice.youngs_modulus_pa, ice.poisson_ratio);
+    in.dt_s = dt_s;
     const double p = phase(rng);
     breathing[k] = {rest(rng), std::cos(p), std::sin(p), 1e-4 * Vec3(unit(rng), unit(rng), unit(rng)),
                     0.1 * Vec3(unit(rng), unit(rng), unit(rng))};

@@ -93,9 +93,10 @@ TEST(ForcePass, TwoThreadsSplitByPairsMoveAPourAsOneThreadDoes) {
 }
 
 TEST(ForcePass, TwoThreadsShareThePerBodyPassesOfALargePourAsOneThreadDoes) {
-  // From Simulation::kParallelBodies bodies on, the drift, the reduction, the
-  // kick and the rebuild check run on every thread, each over the bodies of its
-  // blocks of the force loop (Simulation::body_ranges); below, they stay on one.
+  // From Simulation::kParallelBodies bodies on, the drift, the kick and the
+  // rebuild check run on every thread, as the force pass's reduction always does,
+  // each over the bodies of its blocks of the force loop (Simulation::body_ranges);
+  // below, they stay on one.
   const double r = kRadiusM;
   const auto one = pour(1, 16, 12, 1200, 26.0, 2), two = pour(2, 16, 12, 1200, 26.0, 2);
   ASSERT_GE(one->bodies().size(), Simulation::kParallelBodies);
