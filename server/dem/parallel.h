@@ -52,6 +52,27 @@ template <class Body>
   }
 }
 
+/// block(begin, end) for each of thread t's two ranges, on thread t of
+/// `threads`: parallel_ranges for a pass that runs over whole ranges (a loop
+/// that vectorises); on one thread a single call for all of them.
+template <class Block>
+[[gnu::flatten]] void parallel_blocks(const size_t* bounds, int threads, const Block& block) {
+  if (threads <= 1) {
+    const Block local = block;
+    local(bounds[0], bounds[2]);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    const Block local = block;
+    const int t = omp_get_thread_num();
+    for (int part = 0; part < 2; ++part) {
+      const IndexRange r = thread_range(bounds, threads, t, part);
+      local(r.begin, r.end);
+    }
+  }
+}
+
 /// team_body(thread_index) on each of `threads` threads of one region.
 template <class TeamBody>
 void parallel_team(int threads, const TeamBody& team_body) {

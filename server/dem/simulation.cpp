@@ -149,6 +149,96 @@ void place_member_spheres(const MemberSphereArrays& a, size_t b) {
   }
 }
 
+// The drift and the kick of a scene of single spheres, lane by lane: the
+// 3-vectors as flat arrays of doubles, so that each loop vectorises (four lanes
+// to an AVX2 register) where the per-body code handled one 3-vector a body in a
+// 2-lane and a scalar operation. Each lane does the per-body code's IEEE
+// operations in its order, and selects where that code branched on the motion,
+// so the bits are the same. Addresses in locals as in KickArrays.
+struct LaneArrays {
+  LaneArrays(Bodies& b, Spheres& s, const std::vector<double>& lane_inv_mass,
+             const std::vector<double>& lane_inv_inertia)
+      : pos(b.pos.data()->data()),
+        vel(b.vel.data()->data()),
+        omega(b.omega.data()->data()),
+        ang_mom(b.ang_mom.data()->data()),
+        force(b.force.data()->data()),
+        torque(b.torque.data()->data()),
+        inv_mass(lane_inv_mass.data()),
+        inv_inertia(lane_inv_inertia.data()),
+        sphere_pos(s.pos.data()->data()) {}
+  double* pos;
+  double* vel;
+  double* omega;
+  double* ang_mom;
+  const double* force;
+  const double* torque;
+  const double* inv_mass;  // 1/m dynamic, 0 kinematic, -1 frozen (Simulation::lane_inv_mass_)
+  const double* inv_inertia;
+  double* sphere_pos;
+};
+
+// The first half kick and the drift of lanes [begin, end), the spheres'
+// positions, and with kEstimate the velocities synchronized Verlet's dashpots
+// see (half_kick and estimate_velocities, lane by lane).
+template <bool kEstimate>
+void drift_lanes(const LaneArrays& a, size_t begin, size_t end, double dt, double* vel_est, double* omega_est) {
+  const double half_dt = 0.5 * dt;
+  double* const pos = a.pos;
+  double* const vel = a.vel;
+  double* const omega = a.omega;
+  double* const ang_mom = a.ang_mom;
+  const double* const force = a.force;
+  const double* const torque = a.torque;
+  const double* const inv_mass = a.inv_mass;
+  const double* const inv_inertia = a.inv_inertia;
+  double* const sphere_pos = a.sphere_pos;
+  // Every lane loads all it may read and stores all it may write, so that the
+  // selects are blends: a load or store under a condition became a masked move
+  // and a branch.
+#pragma omp simd
+  for (size_t k = begin; k < end; ++k) {
+    const double im = inv_mass[k], ii = inv_inertia[k], f = force[k], t = torque[k];
+    const double v0 = vel[k], l0 = ang_mom[k], w0 = omega[k], p0 = pos[k];
+    const bool dynamic = im > 0.0;
+    const double v = dynamic ? v0 + (half_dt * im) * f : v0;
+    const double l = dynamic ? l0 + half_dt * t : l0;
+    const double w = dynamic ? ii * l : w0;
+    const double p = im >= 0.0 ? p0 + dt * v : p0;
+    vel[k] = v;
+    ang_mom[k] = l;
+    omega[k] = w;
+    pos[k] = p;
+    sphere_pos[k] = p;
+    if constexpr (kEstimate) {
+      vel_est[k] = dynamic ? v + (half_dt * im) * f : v;
+      omega_est[k] = dynamic ? ii * (l + half_dt * t) : w;
+    }
+  }
+}
+
+// The closing half kick of lanes [begin, end) (half_kick, lane by lane).
+void kick_lanes(const LaneArrays& a, size_t begin, size_t end, double dt) {
+  const double half_dt = 0.5 * dt;
+  double* const vel = a.vel;
+  double* const omega = a.omega;
+  double* const ang_mom = a.ang_mom;
+  const double* const force = a.force;
+  const double* const torque = a.torque;
+  const double* const inv_mass = a.inv_mass;
+  const double* const inv_inertia = a.inv_inertia;
+#pragma omp simd
+  for (size_t k = begin; k < end; ++k) {
+    const double im = inv_mass[k], ii = inv_inertia[k], f = force[k], t = torque[k];
+    const double v0 = vel[k], l0 = ang_mom[k], w0 = omega[k];
+    const bool dynamic = im > 0.0;
+    const double l = dynamic ? l0 + half_dt * t : l0;
+    vel[k] = dynamic ? v0 + (half_dt * im) * f : v0;
+    ang_mom[k] = l;
+    omega[k] = dynamic ? ii * l : w0;
+  }
+}
+
 // The force pass's reduction: a body's force and torque are the team's buffers
 // summed in thread order (each cleared as it is read), plus gravity and drag.
 // Every address is held in this local object, for the reason of KickArrays:
@@ -209,6 +299,60 @@ struct ForceReduction {
   }
 };
 
+// ForceReduction lane by lane, for bodies [begin, end) of a scene of single
+// spheres: each body's force and torque are the team's buffers summed in thread
+// order (each cleared as it is read) plus the weight, then drag body by body,
+// the sums in ForceReduction's order. A buffer is +0 outside the range its
+// thread touched and never -0 inside it (sums from +0 cannot give -0), so the
+// first thread's buffer is added over the whole range: 0 + +0 is what
+// ForceReduction's skip left, and 0 + a touched lane is that lane. The same
+// bits, and no pass that only clears (gcc made those memset calls). Returns the
+// sum of the forces, torques and positions, finite exactly when they all are.
+template <class Pass>
+double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* vel_seen, const double* lane_weight,
+                    const SimulationConfig& config, size_t begin, size_t end) {
+  double* const force = bodies.force.data()->data();
+  double* const torque = bodies.torque.data()->data();
+  const double* const pos = bodies.pos.data()->data();
+  const size_t lane_begin = 3 * begin, lane_end = 3 * end;
+  {
+    double* const force_buffer = team[0].force->data();
+    double* const torque_buffer = team[0].torque->data();
+#pragma omp simd
+    for (size_t k = lane_begin; k < lane_end; ++k) {
+      force[k] = 0.0 + force_buffer[k];
+      torque[k] = 0.0 + torque_buffer[k];
+      force_buffer[k] = 0.0;
+      torque_buffer[k] = 0.0;
+    }
+  }
+  for (int p = 1; p < threads; ++p) {
+    const Pass& pass = team[p];
+    const size_t lo = std::max<size_t>(begin, pass.touched_lo);
+    const size_t hi = std::min<size_t>(end, static_cast<size_t>(pass.touched_hi) + 1);
+    double* const force_buffer = pass.force->data();
+    double* const torque_buffer = pass.torque->data();
+#pragma omp simd
+    for (size_t k = 3 * lo; k < 3 * hi; ++k) {
+      force[k] += force_buffer[k];
+      torque[k] += torque_buffer[k];
+      force_buffer[k] = 0.0;
+      torque_buffer[k] = 0.0;
+    }
+  }
+#pragma omp simd
+  for (size_t k = lane_begin; k < lane_end; ++k) force[k] += lane_weight[k];
+  if (config.drag_enabled) {
+    const Drag drag(config.drag);
+    Vec3* const body_force = bodies.force.data();
+    for (size_t b = begin; b < end; ++b) body_force[b] += drag.force(vel_seen[b], bodies.volume_radius[b]);
+  }
+  double health = 0.0;
+#pragma omp simd reduction(+ : health)
+  for (size_t k = lane_begin; k < lane_end; ++k) health += force[k] + torque[k] + pos[k];
+  return health;
+}
+
 // Spreads the low 21 bits of x to every third bit (a Morton code's one axis).
 uint64_t spread_bits_3(uint64_t x) {
   x &= 0x1fffff;
@@ -246,6 +390,7 @@ uint32_t Simulation::push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Qua
   bodies_.sphere_count.push_back(static_cast<uint32_t>(members_body_frame.size()));
   bodies_.type.push_back(type);
   bodies_.id.push_back(next_body_id_++);
+  lane_factors_stale_ = true;
   for (const auto& m : members_body_frame) {
     spheres_.offset.push_back(m.center_m);
     spheres_.pos.push_back(pos_m + orientation * m.center_m);
@@ -429,6 +574,7 @@ void Simulation::compute_forces() {
   const double dt = config_.time_step_s;
   const auto& options = config_.contact;
   ensure_wall_states();
+  refresh_lane_factors();
 
   // Velocities the velocity-dependent forces see (see SimulationConfig): estimates
   // of the full-step velocities for synchronized Verlet, which step's drift pass
@@ -636,7 +782,14 @@ void Simulation::compute_forces() {
       health += health_sum.sum();
 #pragma omp barrier
     };
-    if (threads == 1) {
+    if (lanes_apply_) {
+      for (int part = 0; part < 2; ++part) {
+        const IndexRange bodies = thread_range(body_bounds, threads, tid, part);
+        health += reduce_lanes(thread_pass_.data(), threads, bodies_, vel_seen.data(), lane_weight_.data(), config_,
+                               bodies.begin, bodies.end);
+      }
+#pragma omp barrier
+    } else if (threads == 1) {
       reduce.template operator()<1>();
     } else if (threads == 2) {
       reduce.template operator()<2>();
@@ -695,6 +848,7 @@ void Simulation::freeze(uint32_t b) {
   if (bodies_.motion[b] != Motion::kDynamic) return;
   if (forces_ready_) energy_reference_j_ -= body_energy_j(b);
   bodies_.motion[b] = Motion::kFrozen;
+  lane_factors_stale_ = true;
   bodies_.vel[b].setZero();
   bodies_.omega[b].setZero();
   bodies_.ang_mom[b].setZero();
@@ -705,7 +859,31 @@ void Simulation::wake_flagged() {
   for (size_t b = 0; b < wake_.size(); ++b) {
     if (!wake_[b] || bodies_.motion[b] != Motion::kFrozen) continue;
     bodies_.motion[b] = Motion::kDynamic;
+    lane_factors_stale_ = true;
     energy_reference_j_ += body_energy_j(b);
+  }
+}
+
+void Simulation::refresh_lane_factors() {
+  if (!lane_factors_stale_) return;
+  lane_factors_stale_ = false;
+  const size_t nb = bodies_.size();
+  const auto& counts = bodies_.sphere_count;
+  lanes_apply_ = config_.lane_passes && spheres_.size() == nb &&
+                 std::all_of(counts.begin(), counts.end(), [](uint32_t n) { return n == 1; });
+  if (!lanes_apply_) return;
+  lane_inv_mass_.resize(3 * nb);
+  lane_inv_inertia_.resize(3 * nb);
+  lane_weight_.resize(3 * nb);
+  for (size_t b = 0; b < nb; ++b) {
+    const Vec3 weight = bodies_.mass[b] * config_.gravity_m_s2;
+    const Motion m = bodies_.motion[b];
+    const double im = m == Motion::kDynamic ? bodies_.inv_mass[b] : m == Motion::kKinematic ? 0.0 : -1.0;
+    for (size_t c = 0; c < 3; ++c) {
+      lane_inv_mass_[3 * b + c] = im;
+      lane_inv_inertia_[3 * b + c] = bodies_.inv_inertia[b];
+      lane_weight_[3 * b + c] = weight[c];
+    }
   }
 }
 
@@ -840,6 +1018,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
   }
   bodies_ = std::move(kept_bodies);
   spheres_ = std::move(kept_spheres);
+  lane_factors_stale_ = true;
   wall_states_ = std::move(kept_wall_states);
   may_touch_wall_ = std::move(kept_may_touch_wall);
 }
@@ -940,31 +1119,45 @@ void Simulation::step() {
   }
   Vec3* const vel_est = vel_est_.data();
   Vec3* const omega_est = omega_est_.data();
-  const KickArrays drift(bodies_);
-  const MemberSphereArrays members(bodies_, spheres_);
   const int drift_threads = body_threads();
-  parallel_ranges(body_ranges(drift_threads), drift_threads, [=, this](size_t b) {
-    switch (drift.motion[b]) {
-      case Motion::kFrozen:
-        break;
-      case Motion::kKinematic:
-        drift.pos[b] += dt * drift.vel[b];
-        break;
-      case Motion::kDynamic:
-        drift.vel[b] += (0.5 * dt * drift.inv_mass[b]) * drift.force[b];
-        drift.ang_mom[b] += 0.5 * dt * drift.torque[b];
-        drift.pos[b] += dt * drift.vel[b];
-        if (drift.sphere_count[b] > 1) {
-          rotate_free_body(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b], dt);
-          drift.omega[b] = angular_velocity(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b]);
-        } else {
-          drift.omega[b] = drift.inv_inertia[b] * drift.ang_mom[b];
-        }
-        break;
-    }
-    place_member_spheres(members, b);
-    if (estimate) estimate_velocities(drift, bodies_, b, dt, vel_est[b], omega_est[b]);
-  });
+  refresh_lane_factors();
+  if (lanes_apply_) {
+    const LaneArrays lanes(bodies_, spheres_, lane_inv_mass_, lane_inv_inertia_);
+    double* const vel_est_lanes = estimate ? vel_est->data() : nullptr;
+    double* const omega_est_lanes = estimate ? omega_est->data() : nullptr;
+    parallel_blocks(body_ranges(drift_threads), drift_threads, [=](size_t begin, size_t end) {
+      if (estimate) {
+        drift_lanes<true>(lanes, 3 * begin, 3 * end, dt, vel_est_lanes, omega_est_lanes);
+      } else {
+        drift_lanes<false>(lanes, 3 * begin, 3 * end, dt, nullptr, nullptr);
+      }
+    });
+  } else {
+    const KickArrays drift(bodies_);
+    const MemberSphereArrays members(bodies_, spheres_);
+    parallel_ranges(body_ranges(drift_threads), drift_threads, [=, this](size_t b) {
+      switch (drift.motion[b]) {
+        case Motion::kFrozen:
+          break;
+        case Motion::kKinematic:
+          drift.pos[b] += dt * drift.vel[b];
+          break;
+        case Motion::kDynamic:
+          drift.vel[b] += (0.5 * dt * drift.inv_mass[b]) * drift.force[b];
+          drift.ang_mom[b] += 0.5 * dt * drift.torque[b];
+          drift.pos[b] += dt * drift.vel[b];
+          if (drift.sphere_count[b] > 1) {
+            rotate_free_body(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b], dt);
+            drift.omega[b] = angular_velocity(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b]);
+          } else {
+            drift.omega[b] = drift.inv_inertia[b] * drift.ang_mom[b];
+          }
+          break;
+      }
+      place_member_spheres(members, b);
+      if (estimate) estimate_velocities(drift, bodies_, b, dt, vel_est[b], omega_est[b]);
+    });
+  }
   ++steps_since_rebuild_;
   // A few spheres poured in since the last build are listed on their own; a
   // rebuild for each grain a pour adds was two thirds of the small pile's builds.
@@ -981,15 +1174,22 @@ void Simulation::step() {
   compute_forces();
   wake_flagged();
   // Again: a rebuild may have reordered the bodies.
-  const KickArrays kick(bodies_);
   const int kick_threads = body_threads();
-  parallel_ranges(body_ranges(kick_threads), kick_threads, [=, this](size_t b) {
-    if (kick.motion[b] != Motion::kDynamic) return;
-    const HalfKick k = half_kick(kick, bodies_, b, dt);
-    kick.vel[b] = k.vel;
-    kick.ang_mom[b] = k.ang_mom;
-    kick.omega[b] = k.omega;
-  });
+  refresh_lane_factors();
+  if (lanes_apply_) {
+    const LaneArrays lanes(bodies_, spheres_, lane_inv_mass_, lane_inv_inertia_);
+    parallel_blocks(body_ranges(kick_threads), kick_threads,
+                    [=](size_t begin, size_t end) { kick_lanes(lanes, 3 * begin, 3 * end, dt); });
+  } else {
+    const KickArrays kick(bodies_);
+    parallel_ranges(body_ranges(kick_threads), kick_threads, [=, this](size_t b) {
+      if (kick.motion[b] != Motion::kDynamic) return;
+      const HalfKick k = half_kick(kick, bodies_, b, dt);
+      kick.vel[b] = k.vel;
+      kick.ang_mom[b] = k.ang_mom;
+      kick.omega[b] = k.omega;
+    });
+  }
   ++stats_.steps;
   stats_.simulated_time_s += dt;
   stats_.particle_steps += nb;
@@ -1027,6 +1227,7 @@ void Simulation::load_state(StateReader& in) {
   state_fields(*this, in);
   neighbors_.load_state(in);
   wake_flags_set_ = true;  // the loaded flags may hold some
+  lane_factors_stale_ = true;
   may_touch_wall_.assign(spheres_.size() * walls_.size(), 1);
   // The inverses are derived, not stored: the same divisions give the same bits.
   bodies_.inv_mass.resize(bodies_.mass.size());

@@ -48,6 +48,11 @@ struct SimulationConfig {
   /// Body indices change then; ids do not. The forces on a body add up in
   /// another order, so results differ in the last bits. 0: never.
   uint32_t reorder_interval_builds = 0;
+  /// Where every body is one sphere, the drift, the kicks and the force
+  /// reduction run over the 3-vectors as flat arrays of doubles, which
+  /// vectorise, with the same bits (docs/performance.md, sixteenth round).
+  /// false: the per-body code everywhere, which tests compare them with.
+  bool lane_passes = true;
 };
 
 enum class FaultKind { kNonFinite, kExcessiveOverlap, kEnergyGrowth };
@@ -135,8 +140,17 @@ class Simulation {
   /// (a grain resting on the platform, or on grains that do), or to a kinematic body.
   std::vector<uint8_t> supported_by(const std::vector<size_t>& walls) const;
 
+  /// Whether the per-body passes run lane by lane (SimulationConfig::lane_passes)
+  /// for the bodies as they are now.
+  bool lane_passes_apply() {
+    refresh_lane_factors();
+    return lanes_apply_;
+  }
   const Bodies& bodies() const { return bodies_; }
-  Bodies& mutable_bodies() { return bodies_; }
+  Bodies& mutable_bodies() {
+    lane_factors_stale_ = true;  // the caller may change a motion
+    return bodies_;
+  }
   const Spheres& spheres() const { return spheres_; }
   const std::vector<Wall>& walls() const { return walls_; }
   const SimulationConfig& config() const { return config_; }
@@ -194,6 +208,9 @@ class Simulation {
                      const std::vector<MemberSphere>& members_body_frame, uint16_t material, uint32_t type);
   void wake_flagged();
   double body_energy_j(size_t b) const;
+  /// Fills the lane factors (lane_inv_mass_ and the rest) when the bodies' motions, number
+  /// or order changed since they were filled.
+  void refresh_lane_factors();
 
   SimulationConfig config_;
   InteractionTable interactions_;
@@ -238,6 +255,14 @@ class Simulation {
   uint64_t steps_since_rebuild_ = 0;
   std::vector<uint8_t> wake_;  // frozen bodies touched by a moving one this step
   bool wake_flags_set_ = true;  // the last pass flagged some (or may have: a loaded state)
+  // Where every body is one sphere, the drift and the kick run over the
+  // 3-vectors as flat arrays of doubles, a lane a component, which vectorise
+  // (docs/performance.md, sixteenth round). Per lane of body b: 1/m of a dynamic
+  // body, 0 for a kinematic one (it drifts and is not kicked), -1 for a frozen
+  // one (neither); 1/I; and the weight m g.
+  std::vector<double> lane_inv_mass_, lane_inv_inertia_, lane_weight_;
+  bool lanes_apply_ = false;        // every body is one sphere, body b's sphere b
+  bool lane_factors_stale_ = true;  // motions, number or order changed since the fill
 };
 
 }  // namespace snowpile::dem
