@@ -28,22 +28,28 @@ bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
   if (built_pos_.size() != spheres.size()) return true;
   const size_t n = spheres.size();
   // A fixed sphere's reach is 0: its pairs with the other fixed ones are not
-  // listed, so any move of it counts.
-  auto moved_too_far = [&](size_t i) {
-    return (spheres.pos[i] - built_pos_[i]).squaredNorm() > built_reach_[i] * built_reach_[i];
+  // listed, so any move of it counts. Over the positions as flat doubles and
+  // without an early exit, so that the loop vectorises (docs/performance.md,
+  // sixteenth round); the squared distance sums as Eigen's squaredNorm does,
+  // (x^2 + y^2) + z^2, so the same spheres count as moved.
+  const double* const pos = spheres.pos.data()->data();
+  const double* const built = built_pos_.data()->data();
+  const double* const reach = built_reach_.data();
+  auto moved_too_far = [=](size_t i) {
+    const double dx = pos[3 * i] - built[3 * i];
+    const double dy = pos[3 * i + 1] - built[3 * i + 1];
+    const double dz = pos[3 * i + 2] - built[3 * i + 2];
+    return dx * dx + dy * dy + dz * dz > reach[i] * reach[i];
   };
+  int moved = 0;
   if (threads <= 1) {  // no one-thread region: its barrier is a system call (dem/parallel.h)
-    for (size_t i = 0; i < n; ++i) {
-      if (moved_too_far(i)) return true;
-    }
-    return false;
+#pragma omp simd reduction(| : moved)
+    for (size_t i = 0; i < n; ++i) moved |= moved_too_far(i);
+    return moved != 0;
   }
-  bool moved = false;
-#pragma omp parallel for schedule(static) num_threads(threads) reduction(|| : moved)
-  for (size_t i = 0; i < n; ++i) {
-    moved = moved || moved_too_far(i);
-  }
-  return moved;
+#pragma omp parallel for simd schedule(static) num_threads(threads) reduction(| : moved)
+  for (size_t i = 0; i < n; ++i) moved |= moved_too_far(i);
+  return moved != 0;
 }
 
 void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed,
