@@ -25,36 +25,17 @@ inline IndexRange thread_range(const size_t* bounds, int threads, int t, int par
                    : IndexRange{bounds[2 * threads - 1 - t], bounds[2 * threads - t]};
 }
 
-/// body(i) for every i of thread t's two ranges, on thread t of `threads`: a
-/// per-body pass that takes on each thread the bodies that thread's contacts
-/// touch, so that each thread reads what it wrote.
-/// Flattened: with two call sites gcc kept `body` out of line, a call per index
-/// that reloaded every array's address. Each thread calls a copy of `body` of its
-/// own: the caller's closure lives where a store through the arrays it captures
-/// might reach, so gcc reloaded the captured addresses and the time step after
-/// every store; a local copy whose address never escapes it may keep in
-/// registers (3% of the small pile, docs/performance.md, ninth profile round).
-template <class Body>
-[[gnu::flatten]] void parallel_ranges(const size_t* bounds, int threads, const Body& body) {
-  if (threads <= 1) {
-    const Body local = body;
-    for (size_t i = bounds[0]; i < bounds[2]; ++i) local(i);
-    return;
-  }
-#pragma omp parallel num_threads(threads)
-  {
-    const Body local = body;
-    const int t = omp_get_thread_num();
-    for (int part = 0; part < 2; ++part) {
-      const IndexRange r = thread_range(bounds, threads, t, part);
-      for (size_t i = r.begin; i < r.end; ++i) local(i);
-    }
-  }
-}
-
 /// block(begin, end) for each of thread t's two ranges, on thread t of
-/// `threads`: parallel_ranges for a pass that runs over whole ranges (a loop
-/// that vectorises); on one thread a single call for all of them.
+/// `threads` (on one thread a single call for all of them): a per-body pass
+/// that takes on each thread the bodies that thread's contacts touch, so that
+/// each thread reads what it wrote.
+/// Flattened: with two call sites gcc kept the pass out of line, a call per
+/// index that reloaded every array's address. Each thread calls a copy of
+/// `block` of its own: the caller's closure lives where a store through the
+/// arrays it captures might reach, so gcc reloaded the captured addresses and
+/// the time step after every store; a local copy whose address never escapes
+/// it may keep in registers (3% of the small pile, docs/performance.md, ninth
+/// profile round).
 template <class Block>
 [[gnu::flatten]] void parallel_blocks(const size_t* bounds, int threads, const Block& block) {
   if (threads <= 1) {
@@ -71,6 +52,15 @@ template <class Block>
       local(r.begin, r.end);
     }
   }
+}
+
+/// body(i) for every i of the ranges, as parallel_blocks (which copies `body`
+/// with the closure that holds it).
+template <class Body>
+[[gnu::flatten]] void parallel_ranges(const size_t* bounds, int threads, const Body& body) {
+  parallel_blocks(bounds, threads, [body](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) body(i);
+  });
 }
 
 /// team_body(thread_index) on each of `threads` threads of one region.

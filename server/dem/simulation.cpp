@@ -182,34 +182,25 @@ struct LaneArrays {
 // positions, and with kEstimate the velocities synchronized Verlet's dashpots
 // see (half_kick and estimate_velocities, lane by lane).
 template <bool kEstimate>
-void drift_lanes(const LaneArrays& a, size_t begin, size_t end, double dt, double* vel_est, double* omega_est) {
+void drift_lanes(const LaneArrays a, size_t begin, size_t end, double dt, double* vel_est, double* omega_est) {
   const double half_dt = 0.5 * dt;
-  double* const pos = a.pos;
-  double* const vel = a.vel;
-  double* const omega = a.omega;
-  double* const ang_mom = a.ang_mom;
-  const double* const force = a.force;
-  const double* const torque = a.torque;
-  const double* const inv_mass = a.inv_mass;
-  const double* const inv_inertia = a.inv_inertia;
-  double* const sphere_pos = a.sphere_pos;
   // Every lane loads all it may read and stores all it may write, so that the
   // selects are blends: a load or store under a condition became a masked move
-  // and a branch.
+  // and a branch. `a` is a copy of the caller's: its addresses stay in registers.
 #pragma omp simd
   for (size_t k = begin; k < end; ++k) {
-    const double im = inv_mass[k], ii = inv_inertia[k], f = force[k], t = torque[k];
-    const double v0 = vel[k], l0 = ang_mom[k], w0 = omega[k], p0 = pos[k];
+    const double im = a.inv_mass[k], ii = a.inv_inertia[k], f = a.force[k], t = a.torque[k];
+    const double v0 = a.vel[k], l0 = a.ang_mom[k], w0 = a.omega[k], p0 = a.pos[k];
     const bool dynamic = im > 0.0;
     const double v = dynamic ? v0 + (half_dt * im) * f : v0;
     const double l = dynamic ? l0 + half_dt * t : l0;
     const double w = dynamic ? ii * l : w0;
     const double p = im >= 0.0 ? p0 + dt * v : p0;
-    vel[k] = v;
-    ang_mom[k] = l;
-    omega[k] = w;
-    pos[k] = p;
-    sphere_pos[k] = p;
+    a.vel[k] = v;
+    a.ang_mom[k] = l;
+    a.omega[k] = w;
+    a.pos[k] = p;
+    a.sphere_pos[k] = p;
     if constexpr (kEstimate) {
       vel_est[k] = dynamic ? v + (half_dt * im) * f : v;
       omega_est[k] = dynamic ? ii * (l + half_dt * t) : w;
@@ -218,24 +209,17 @@ void drift_lanes(const LaneArrays& a, size_t begin, size_t end, double dt, doubl
 }
 
 // The closing half kick of lanes [begin, end) (half_kick, lane by lane).
-void kick_lanes(const LaneArrays& a, size_t begin, size_t end, double dt) {
+void kick_lanes(const LaneArrays a, size_t begin, size_t end, double dt) {
   const double half_dt = 0.5 * dt;
-  double* const vel = a.vel;
-  double* const omega = a.omega;
-  double* const ang_mom = a.ang_mom;
-  const double* const force = a.force;
-  const double* const torque = a.torque;
-  const double* const inv_mass = a.inv_mass;
-  const double* const inv_inertia = a.inv_inertia;
 #pragma omp simd
   for (size_t k = begin; k < end; ++k) {
-    const double im = inv_mass[k], ii = inv_inertia[k], f = force[k], t = torque[k];
-    const double v0 = vel[k], l0 = ang_mom[k], w0 = omega[k];
+    const double im = a.inv_mass[k], ii = a.inv_inertia[k], f = a.force[k], t = a.torque[k];
+    const double v0 = a.vel[k], l0 = a.ang_mom[k], w0 = a.omega[k];
     const bool dynamic = im > 0.0;
     const double l = dynamic ? l0 + half_dt * t : l0;
-    vel[k] = dynamic ? v0 + (half_dt * im) * f : v0;
-    ang_mom[k] = l;
-    omega[k] = dynamic ? ii * l : w0;
+    a.vel[k] = dynamic ? v0 + (half_dt * im) * f : v0;
+    a.ang_mom[k] = l;
+    a.omega[k] = dynamic ? ii * l : w0;
   }
 }
 
