@@ -832,7 +832,7 @@ void Simulation::freeze(uint32_t b) {
   if (bodies_.motion[b] != Motion::kDynamic) return;
   if (forces_ready_) energy_reference_j_ -= body_energy_j(b);
   bodies_.motion[b] = Motion::kFrozen;
-  lane_factors_stale_ = true;
+  refresh_lane_motion(b);
   bodies_.vel[b].setZero();
   bodies_.omega[b].setZero();
   bodies_.ang_mom[b].setZero();
@@ -843,7 +843,7 @@ void Simulation::wake_flagged() {
   for (size_t b = 0; b < wake_.size(); ++b) {
     if (!wake_[b] || bodies_.motion[b] != Motion::kFrozen) continue;
     bodies_.motion[b] = Motion::kDynamic;
-    lane_factors_stale_ = true;
+    refresh_lane_motion(b);
     energy_reference_j_ += body_energy_j(b);
   }
 }
@@ -853,7 +853,8 @@ void Simulation::refresh_lane_factors() {
   lane_factors_stale_ = false;
   const size_t nb = bodies_.size();
   const auto& counts = bodies_.sphere_count;
-  lanes_apply_ = config_.lane_passes && spheres_.size() == nb &&
+  // Not with no bodies: the lanes' addresses are those of the arrays' first elements.
+  lanes_apply_ = config_.lane_passes && nb > 0 && spheres_.size() == nb &&
                  std::all_of(counts.begin(), counts.end(), [](uint32_t n) { return n == 1; });
   if (!lanes_apply_) return;
   lane_inv_mass_.resize(3 * nb);
@@ -861,14 +862,19 @@ void Simulation::refresh_lane_factors() {
   lane_weight_.resize(3 * nb);
   for (size_t b = 0; b < nb; ++b) {
     const Vec3 weight = bodies_.mass[b] * config_.gravity_m_s2;
-    const Motion m = bodies_.motion[b];
-    const double im = m == Motion::kDynamic ? bodies_.inv_mass[b] : m == Motion::kKinematic ? 0.0 : -1.0;
     for (size_t c = 0; c < 3; ++c) {
-      lane_inv_mass_[3 * b + c] = im;
       lane_inv_inertia_[3 * b + c] = bodies_.inv_inertia[b];
       lane_weight_[3 * b + c] = weight[c];
     }
+    refresh_lane_motion(b);
   }
+}
+
+void Simulation::refresh_lane_motion(size_t b) {
+  if (lane_factors_stale_ || !lanes_apply_) return;  // a whole refill comes first, or no lanes
+  const Motion m = bodies_.motion[b];
+  const double im = m == Motion::kDynamic ? bodies_.inv_mass[b] : m == Motion::kKinematic ? 0.0 : -1.0;
+  for (size_t c = 0; c < 3; ++c) lane_inv_mass_[3 * b + c] = im;
 }
 
 std::vector<uint8_t> Simulation::supported_by(const std::vector<size_t>& walls) const {

@@ -211,6 +211,9 @@ class Simulation {
   /// Fills the lane factors (lane_inv_mass_ and the rest) when the bodies' motions, number
   /// or order changed since they were filled.
   void refresh_lane_factors();
+  /// Body b's lanes after its motion changed (freezing and waking one body need
+  /// no whole refill).
+  void refresh_lane_motion(size_t b);
 
   SimulationConfig config_;
   InteractionTable interactions_;
@@ -255,11 +258,11 @@ class Simulation {
   uint64_t steps_since_rebuild_ = 0;
   std::vector<uint8_t> wake_;  // frozen bodies touched by a moving one this step
   bool wake_flags_set_ = true;  // the last pass flagged some (or may have: a loaded state)
-  // Where every body is one sphere, the drift and the kick run over the
-  // 3-vectors as flat arrays of doubles, a lane a component, which vectorise
-  // (docs/performance.md, sixteenth round). Per lane of body b: 1/m of a dynamic
-  // body, 0 for a kinematic one (it drifts and is not kicked), -1 for a frozen
-  // one (neither); 1/I; and the weight m g.
+  // Where every body is one sphere, the drift, the kicks and the force
+  // reduction run over the 3-vectors as flat arrays of doubles, a lane a
+  // component, which vectorise (docs/performance.md, sixteenth round). Per lane
+  // of body b: 1/m of a dynamic body, 0 for a kinematic one (it drifts and is
+  // not kicked), -1 for a frozen one (neither); 1/I; and the weight m g.
   std::vector<double> lane_inv_mass_, lane_inv_inertia_, lane_weight_;
   bool lanes_apply_ = false;        // every body is one sphere, body b's sphere b
   bool lane_factors_stale_ = true;  // motions, number or order changed since the fill

@@ -2,8 +2,8 @@
 // run over the 3-vectors as flat arrays of doubles (SimulationConfig::lane_passes).
 // Each lane does the per-body code's operations in its order, so a scene moves
 // to the last bit as under the per-body code: with dynamic, driven and frozen
-// bodies, bodies added, removed and renumbered along the way, on one thread and
-// two, with drag and without, under either integrator.
+// bodies, bodies added, removed, frozen, woken and renumbered along the way, on
+// one thread and two, with drag and without, under either integrator.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -65,17 +65,31 @@ std::unique_ptr<Simulation> scene(const Variant& v, bool lane_passes) {
 
 constexpr uint64_t kDrivenId = 30;  // after the 18 of the heap and the 12 falling
 
-// Returns the most contacts at once over the run.
-uint32_t run(Simulation& sim) {
+size_t index_of(const Simulation& sim, uint64_t id) {
+  const auto& ids = sim.bodies().id;
+  return std::find(ids.begin(), ids.end(), id) - ids.begin();
+}
+
+struct RunSummary {
+  uint32_t most_contacts = 0;  // at once
+  size_t frozen_before_the_second_freeze = 0;
+};
+
+// Along the way: a grain added, one removed, one of the heap frozen mid-run.
+RunSummary run(Simulation& sim) {
   const double r = kRadiusM;
-  uint32_t most_contacts = 0;
+  RunSummary summary;
   for (int step = 0; step < 2000; ++step) {
     if (step == 200) sim.add_sphere(Vec3(0.75 * r, 0.75 * r, 16.0 * r), Vec3(0.0, 0.0, -0.5), r, 0);
     if (step == 450) sim.remove_bodies_if([&](uint32_t b) { return sim.bodies().id[b] == 20; });
+    if (step == 1200) {
+      summary.frozen_before_the_second_freeze = sim.frozen_count();
+      sim.freeze(static_cast<uint32_t>(index_of(sim, 4)));
+    }
     sim.step();
-    most_contacts = std::max(most_contacts, sim.stats().active_contacts);
+    summary.most_contacts = std::max(summary.most_contacts, sim.stats().active_contacts);
   }
-  return most_contacts;
+  return summary;
 }
 
 void expect_same_bits(const Simulation& lanes, const Simulation& per_body) {
@@ -107,14 +121,14 @@ TEST(LanePasses, MoveAMixedSceneToTheBitAsThePerBodyCode) {
     const auto lanes = scene(v, true), per_body = scene(v, false);
     ASSERT_TRUE(lanes->lane_passes_apply());
     ASSERT_FALSE(per_body->lane_passes_apply());
-    const uint32_t most_contacts = run(*lanes);
+    const RunSummary summary = run(*lanes);
     run(*per_body);
     // The scene did what it is for: the heap held its contacts, the frozen
     // grain was woken, the driven one moved.
-    EXPECT_GT(most_contacts, 40u);
-    EXPECT_EQ(lanes->frozen_count(), 0u);
+    EXPECT_GT(summary.most_contacts, 40u);
+    EXPECT_EQ(summary.frozen_before_the_second_freeze, 0u);
     const Bodies& bodies = lanes->bodies();
-    const size_t driven = std::find(bodies.id.begin(), bodies.id.end(), kDrivenId) - bodies.id.begin();
+    const size_t driven = index_of(*lanes, kDrivenId);
     ASSERT_LT(driven, bodies.size());
     EXPECT_EQ(bodies.motion[driven], Motion::kKinematic);
     EXPECT_GT(bodies.pos[driven].x(), 0.0);
