@@ -107,6 +107,38 @@ void BM_FrozenBed(benchmark::State& state) {
 }
 BENCHMARK(BM_FrozenBed)->ArgNames({"particles"})->Arg(10000)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
+// Grains falling apart, as most of a pour's are (no contact; the per-body passes,
+// the rows and the rebuilds are the work): `count` spheres 3 r apart on a cubic
+// lattice, falling at 0.5 m/s. `lanes`: SimulationConfig::lane_passes, the
+// per-body passes over flat lanes (1) or body by body (0), the same bits
+// (docs/performance.md, sixteenth round).
+void BM_FallingGrains(benchmark::State& state) {
+  const auto count = static_cast<size_t>(state.range(0));
+  MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
+  SimulationConfig c;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(kRadiusM, 920.0, ice.youngs_modulus_pa, 0.31);
+  c.threads = 1;
+  c.lane_passes = state.range(1) != 0;
+  InteractionTable table({ice});
+  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 1.0});
+  Simulation sim(c, table);
+  const int side = static_cast<int>(std::ceil(std::cbrt(static_cast<double>(count))));
+  for (size_t k = 0; k < count; ++k) {
+    const Vec3 site(static_cast<double>(k % side), static_cast<double>(k / side % side),
+                    static_cast<double>(k / (side * side)));
+    sim.add_sphere(3.0 * kRadiusM * site, Vec3(0, 0, -0.5), kRadiusM, 0);
+  }
+  for (auto _ : state) sim.step();
+  state.counters["particle_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * count), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_FallingGrains)
+    ->ArgNames({"particles", "lanes"})
+    ->Args({10000, 0})
+    ->Args({10000, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(1.0);
+
 // Air drag on one body (eqs. 2.22-2.25): grains of the thesis's sizes falling at
 // 0-1.5 m/s (Re up to about 100), one in ten at rest (Stokes).
 void BM_DragForce(benchmark::State& state) {
