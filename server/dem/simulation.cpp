@@ -178,9 +178,9 @@ struct LaneArrays {
   double* sphere_pos;
 };
 
-// The first half kick and the drift of lanes [begin, end), the spheres'
-// positions, and with kEstimate the velocities synchronized Verlet's dashpots
-// see (half_kick and estimate_velocities, lane by lane).
+// The first half kick and the drift of bodies [begin, end), lane by lane, the
+// spheres' positions, and with kEstimate the velocities synchronized Verlet's
+// dashpots see (half_kick and estimate_velocities).
 template <bool kEstimate>
 void drift_lanes(const LaneArrays a, size_t begin, size_t end, double dt, double* vel_est, double* omega_est) {
   const double half_dt = 0.5 * dt;
@@ -188,7 +188,7 @@ void drift_lanes(const LaneArrays a, size_t begin, size_t end, double dt, double
   // selects are blends: a load or store under a condition became a masked move
   // and a branch. `a` is a copy of the caller's: its addresses stay in registers.
 #pragma omp simd
-  for (size_t k = begin; k < end; ++k) {
+  for (size_t k = 3 * begin; k < 3 * end; ++k) {
     const double im = a.inv_mass[k], ii = a.inv_inertia[k], f = a.force[k], t = a.torque[k];
     const double v0 = a.vel[k], l0 = a.ang_mom[k], w0 = a.omega[k], p0 = a.pos[k];
     const bool dynamic = im > 0.0;
@@ -208,11 +208,11 @@ void drift_lanes(const LaneArrays a, size_t begin, size_t end, double dt, double
   }
 }
 
-// The closing half kick of lanes [begin, end) (half_kick, lane by lane).
+// The closing half kick of bodies [begin, end), lane by lane (half_kick).
 void kick_lanes(const LaneArrays a, size_t begin, size_t end, double dt) {
   const double half_dt = 0.5 * dt;
 #pragma omp simd
-  for (size_t k = begin; k < end; ++k) {
+  for (size_t k = 3 * begin; k < 3 * end; ++k) {
     const double im = a.inv_mass[k], ii = a.inv_inertia[k], f = a.force[k], t = a.torque[k];
     const double v0 = a.vel[k], l0 = a.ang_mom[k], w0 = a.omega[k];
     const bool dynamic = im > 0.0;
@@ -1117,9 +1117,9 @@ void Simulation::step() {
     double* const omega_est_lanes = estimate ? omega_est->data() : nullptr;
     parallel_blocks(body_ranges(drift_threads), drift_threads, [=](size_t begin, size_t end) {
       if (estimate) {
-        drift_lanes<true>(lanes, 3 * begin, 3 * end, dt, vel_est_lanes, omega_est_lanes);
+        drift_lanes<true>(lanes, begin, end, dt, vel_est_lanes, omega_est_lanes);
       } else {
-        drift_lanes<false>(lanes, 3 * begin, 3 * end, dt, nullptr, nullptr);
+        drift_lanes<false>(lanes, begin, end, dt, nullptr, nullptr);
       }
     });
   } else {
@@ -1163,13 +1163,14 @@ void Simulation::step() {
   }
   compute_forces();
   wake_flagged();
-  // Again: a rebuild may have reordered the bodies.
+  // Again: a rebuild may have reordered the bodies. The lanes are current:
+  // compute_forces refilled them after the rebuild, and a body woken since
+  // rewrote its own.
   const int kick_threads = body_threads();
-  refresh_lane_factors();
   if (lanes_apply_) {
     const LaneArrays lanes(bodies_, spheres_, lane_inv_mass_, lane_inv_inertia_);
     parallel_blocks(body_ranges(kick_threads), kick_threads,
-                    [=](size_t begin, size_t end) { kick_lanes(lanes, 3 * begin, 3 * end, dt); });
+                    [=](size_t begin, size_t end) { kick_lanes(lanes, begin, end, dt); });
   } else {
     const KickArrays kick(bodies_);
     parallel_ranges(body_ranges(kick_threads), kick_threads, [=, this](size_t b) {

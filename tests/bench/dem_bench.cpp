@@ -25,22 +25,28 @@ namespace {
 constexpr double kRadiusM = 300e-6;
 constexpr double kScale = 1e-3;  // E/1000 with eq. 3.4, as the quick preset
 
+// A scene of kRadiusM ice grains at E/1000 with eq. 3.4's adhesion, 0.2 of the
+// Rayleigh step, on config `c`'s other settings.
+Simulation ice_scene(SimulationConfig c) {
+  const MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
+  c.time_step_s = 0.2 * rayleigh_time_step_s(kRadiusM, ice.density_kg_m3, ice.youngs_modulus_pa, ice.poisson_ratio);
+  InteractionTable table({ice});
+  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 1.0});
+  return Simulation(c, table);
+}
+
 // A settled bed: spheres on a face-centred cubic lattice, each touching its
 // twelve neighbours, in a box under gravity and JKR adhesion (which holds it).
 // `shuffled`: created in random order, as a poured pile's grains are (each lands
 // far in memory from its neighbours), instead of the lattice's own order;
 // `reorder_interval_builds` as SimulationConfig's (0: bodies stay in that order).
 Simulation settled_bed(size_t count, int threads, bool shuffled = false, uint32_t reorder_interval_builds = 0) {
-  MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
   SimulationConfig c;
-  c.time_step_s = 0.2 * rayleigh_time_step_s(kRadiusM, 920.0, ice.youngs_modulus_pa, 0.31);
   c.contact.restitution = contact::RestitutionKind::kHiga;
   c.threads = threads;
   c.max_overlap_ratio = 0.2;
   c.reorder_interval_builds = reorder_interval_builds;
-  InteractionTable table({ice});
-  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 1.0});
-  Simulation sim(c, table);
+  Simulation sim = ice_scene(c);
   // A square base about as wide as the bed is deep.
   const double a = 2.0 * kRadiusM * std::sqrt(2.0);  // FCC cube side for touching spheres
   const int cells = static_cast<int>(std::ceil(std::cbrt(count / 4.0)));
@@ -114,14 +120,10 @@ BENCHMARK(BM_FrozenBed)->ArgNames({"particles"})->Arg(10000)->Unit(benchmark::kM
 // (docs/performance.md, sixteenth round).
 void BM_FallingGrains(benchmark::State& state) {
   const auto count = static_cast<size_t>(state.range(0));
-  MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
   SimulationConfig c;
-  c.time_step_s = 0.2 * rayleigh_time_step_s(kRadiusM, 920.0, ice.youngs_modulus_pa, 0.31);
   c.threads = 1;
   c.lane_passes = state.range(1) != 0;
-  InteractionTable table({ice});
-  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 1.0});
-  Simulation sim(c, table);
+  Simulation sim = ice_scene(c);
   const int side = static_cast<int>(std::ceil(std::cbrt(static_cast<double>(count))));
   for (size_t k = 0; k < count; ++k) {
     const Vec3 site(static_cast<double>(k % side), static_cast<double>(k / side % side),
