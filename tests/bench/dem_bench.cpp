@@ -11,6 +11,7 @@
 #include "server/dem/contact/effective.h"
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/forces/drag.h"
+#include "server/dem/neighbor/verlet_list.h"
 #include "server/dem/scenes/repose.h"
 #include "server/dem/simulation.h"
 #include "server/dem/timestep.h"
@@ -102,6 +103,37 @@ BENCHMARK(BM_SettledBed)
     ->Args({100000, 2, 1, 20})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
+
+// One neighbor-list build on its own: `count` grains of kRadiusM scattered at
+// random through a cube at a solid fraction of 0.5, as in a pile, each reaching
+// 0.1 r (a grain at rest) under a skin of 1.2 r (where the falling grains of a
+// pour hold it: docs/performance.md, eighth round), so the cells are as wide
+// as a pour's and hold as many grains.
+void BM_NeighborRebuild(benchmark::State& state) {
+  const auto count = static_cast<size_t>(state.range(0));
+  const double side_m = std::cbrt(static_cast<double>(count) * (4.0 / 3.0) * M_PI * std::pow(kRadiusM, 3) / 0.5);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> along(0.0, side_m);
+  Spheres spheres;
+  for (size_t k = 0; k < count; ++k) {
+    spheres.pos.emplace_back(along(rng), along(rng), along(rng));
+    spheres.offset.push_back(Vec3::Zero());
+    spheres.radius.push_back(kRadiusM);
+    spheres.body.push_back(static_cast<uint32_t>(k));
+    spheres.material.push_back(0);
+  }
+  const std::vector<double> reach_m(count, 0.1 * kRadiusM);
+  VerletList list(1.2 * kRadiusM);
+  for (auto _ : state) list.rebuild(spheres, {}, reach_m, static_cast<int>(state.range(1)));
+  state.counters["pairs_per_grain"] = static_cast<double>(list.pair_count()) / static_cast<double>(count);
+  state.counters["grains_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * count), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_NeighborRebuild)
+    ->ArgNames({"particles", "threads"})
+    ->Args({10000, 1})
+    ->Args({10000, 2})
+    ->Unit(benchmark::kMillisecond);
 
 // The whole bed frozen (section 3.5.2): what a pile that has come to rest costs.
 void BM_FrozenBed(benchmark::State& state) {

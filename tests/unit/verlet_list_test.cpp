@@ -257,3 +257,51 @@ TEST(VerletList, ARebuildOnMoreThreadsListsTheSamePairsInTheSameOrder) {
     EXPECT_EQ(other->state(0).tangential_spring_m, loaded(1e-7).tangential_spring_m);
   }
 }
+
+// The cell search lists exactly the pairs a search of every pair finds under the
+// rule (two bodies, not both fixed, closer than r_i + r_j + h_i + h_j): a heap
+// of spheres of mixed radii and reaches, two-sphere clumps, fixed spheres and a
+// few far outliers (which coarsen the cells), on one and on two threads.
+TEST(VerletList, ARebuildListsThePairsASearchOfEveryPairFinds) {
+  const double r = 1e-4, skin = 0.6 * r;
+  Spheres s;
+  std::vector<double> reach;
+  std::vector<uint8_t> fixed;
+  uint32_t seed = 777;
+  auto uniform = [&seed]() {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<double>(seed >> 8) / 16777216.0;
+  };
+  uint32_t body = 0;
+  for (int k = 0; k < 2500; ++k) {
+    const bool outlier = k % 500 == 499;
+    const double side = outlier ? 400.0 * r : 24.0 * r;
+    s.pos.emplace_back(side * uniform(), side * uniform(), side * uniform());
+    s.offset.push_back(Vec3::Zero());
+    s.radius.push_back(r * (0.5 + uniform()));
+    // Every tenth sphere shares the body of the one before (a clump's pair).
+    if (k % 10 != 9) ++body;
+    s.body.push_back(body);
+    s.material.push_back(0);
+    reach.push_back(0.5 * skin * uniform());
+    fixed.push_back(k % 7 == 0);
+  }
+  std::vector<std::pair<uint32_t, uint32_t>> expected;
+  for (uint32_t i = 0; i < s.size(); ++i) {
+    for (uint32_t j = i + 1; j < s.size(); ++j) {
+      if (s.body[i] == s.body[j] || (fixed[i] && fixed[j])) continue;
+      const double cut = s.radius[i] + s.radius[j] + (fixed[i] ? 0.0 : reach[i]) + (fixed[j] ? 0.0 : reach[j]);
+      if ((s.pos[j] - s.pos[i]).squaredNorm() < cut * cut) expected.emplace_back(i, j);
+    }
+  }
+  ASSERT_GT(expected.size(), 5000u);
+  for (int threads : {1, 2}) {
+    VerletList list(skin);
+    list.rebuild(s, fixed, reach, threads);
+    std::vector<std::pair<uint32_t, uint32_t>> listed;
+    for (uint32_t i = 0; i < list.sphere_count(); ++i) {
+      for (uint32_t k = list.begin(i); k < list.end(i); ++k) listed.emplace_back(i, list.partner(k));
+    }
+    EXPECT_EQ(listed, expected) << threads << " threads";
+  }
+}

@@ -118,12 +118,22 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
     std::vector<uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
     for (size_t i = 0; i < n; ++i) sorted_[fill[cell_of_[i]]++] = static_cast<uint32_t>(i);
   }
+  // What the search reads, copied in cell order: each cell's spheres then lie
+  // side by side, and a candidate is five consecutive doubles instead of loads
+  // through sorted_ from four arrays (docs/performance.md, seventeenth round).
+  cell_spheres_.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const uint32_t i = sorted_[k];
+    cell_spheres_[k] = {spheres.pos[i].x(), spheres.pos[i].y(), spheres.pos[i].z(), spheres.radius[i],
+                        built_reach_[i]};
+  }
   // Each unordered pair once: a sphere's later neighbours in its own cell and all
   // spheres of the 13 cells ahead of it (half of the 26 around); the full scan
-  // looked at every pair twice and dropped one (docs/performance.md).
-  static constexpr int kAhead[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
-                                        {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
-                                        {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+  // looked at every pair twice and dropped one (docs/performance.md). Cells run
+  // x fastest, so the 13 are five runs of consecutive spheres: the next cell in
+  // x, and x - 1 to x + 1 in the rows (y + 1, z), (y - 1, z + 1), (y, z + 1) and
+  // (y + 1, z + 1).
+  static constexpr int kAheadRows[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
   // Rows of cells go to the threads as they come free: a pour's pairs crowd into
   // the rows of its pile. Each thread keeps its pairs apart and assemble_rows
   // orders them, so the list is the same on any number of threads. On one thread,
@@ -133,9 +143,18 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
   parallel_team(threads, [&](int tid) {
     auto& found = tid == 0 ? found_pairs_ : thread_found_pairs_[tid - 1];
     found.clear();
-    // Inlined: out of line, the calls were half the rebuild's time.
-    auto consider = [&](uint32_t i, uint32_t j) __attribute__((always_inline)) {
-      if (within_reach(spheres, built_reach_, i, j, spheres.pos[i], spheres.pos[j])) {
+    const CellSphere* const cs = cell_spheres_.data();
+    // within_reach's rule, in its order of operations, the cheap distance test
+    // first: the same pairs.
+    auto search = [&](uint32_t si, uint32_t first, uint32_t last) __attribute__((always_inline)) {
+      const CellSphere a = cs[si];
+      for (uint32_t sj = first; sj < last; ++sj) {
+        const CellSphere& b = cs[sj];
+        const double dx = b.x - a.x, dy = b.y - a.y, dz = b.z - a.z;
+        const double cut = a.radius_m + b.radius_m + a.reach_m + b.reach_m;
+        if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
+        const uint32_t i = sorted_[si], j = sorted_[sj];
+        if (spheres.body[i] == spheres.body[j] || (a.reach_m == 0.0 && b.reach_m == 0.0)) continue;
         found.emplace_back(std::min(i, j), std::max(i, j));
       }
     };
@@ -144,15 +163,26 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
       const int cz = row / ny, cy = row % ny;
       for (int cx = 0; cx < nx; ++cx) {
         const size_t c = (static_cast<size_t>(cz) * ny + cy) * nx + cx;
-        for (uint32_t si = cell_start_[c]; si < cell_start_[c + 1]; ++si) {
-          const uint32_t i = sorted_[si];
-          for (uint32_t sj = si + 1; sj < cell_start_[c + 1]; ++sj) consider(i, sorted_[sj]);
-          for (const auto& o : kAhead) {
-            const int x = cx + o[0], y = cy + o[1], z = cz + o[2];
-            if (x < 0 || x >= nx || y < 0 || y >= ny || z >= nz) continue;
-            const size_t c2 = (static_cast<size_t>(z) * ny + y) * nx + x;
-            for (uint32_t sj = cell_start_[c2]; sj < cell_start_[c2 + 1]; ++sj) consider(i, sorted_[sj]);
-          }
+        const uint32_t own_end = cell_start_[c + 1];
+        if (cell_start_[c] == own_end) continue;
+        // The five runs ahead, [first, last) each.
+        uint32_t runs[5][2];
+        int run_count = 0;
+        if (cx + 1 < nx) {
+          runs[run_count][0] = cell_start_[c + 1];
+          runs[run_count++][1] = cell_start_[c + 2];
+        }
+        const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
+        for (const auto& o : kAheadRows) {
+          const int y = cy + o[0], z = cz + o[1];
+          if (y < 0 || y >= ny || z >= nz) continue;
+          const size_t row_start = (static_cast<size_t>(z) * ny + y) * nx;
+          runs[run_count][0] = cell_start_[row_start + x_lo];
+          runs[run_count++][1] = cell_start_[row_start + x_hi + 1];
+        }
+        for (uint32_t si = cell_start_[c]; si < own_end; ++si) {
+          search(si, si + 1, own_end);
+          for (int run = 0; run < run_count; ++run) search(si, runs[run][0], runs[run][1]);
         }
       }
     }

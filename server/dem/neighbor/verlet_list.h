@@ -96,6 +96,10 @@ class VerletList {
   uint64_t builds_ = 0;
   // Scratch reused between builds.
   std::vector<uint32_t> cell_start_, cell_of_, sorted_;
+  struct CellSphere {
+    double x, y, z, radius_m, reach_m;
+  };
+  std::vector<CellSphere> cell_spheres_;  // rebuild: sorted_'s spheres, in its order
   std::vector<uint32_t> new_offsets_, new_partners_;
   std::vector<contact::ContactState> new_states_;
   std::vector<std::pair<uint32_t, uint32_t>> found_pairs_;
