@@ -596,6 +596,17 @@ void Simulation::compute_forces() {
     row_split_of_ = row_split_of;
   }
   const size_t* const row_bounds = thread_row_bounds_.data();
+  const size_t ns = spheres_.size();
+  const std::array<uint64_t, 3> busy_rows_of = {neighbors_.revision(), nw, ns};
+  if (busy_rows_of != busy_rows_of_) {
+    busy_rows_.clear();
+    for (size_t i = 0; i < ns; ++i) {
+      bool busy = neighbors_.begin(i) != neighbors_.end(i);
+      for (size_t w = 0; w < nw && !busy; ++w) busy = may_touch_wall_[i * nw + w] != 0;
+      if (busy) busy_rows_.push_back(static_cast<uint32_t>(i));
+    }
+    busy_rows_of_ = busy_rows_of;
+  }
   const size_t* const body_bounds = body_ranges(threads);
 
   parallel_team(threads, [&](int tid) {
@@ -626,9 +637,15 @@ void Simulation::compute_forces() {
     const uint8_t* const holds = neighbors_.holds();
     const Vec3* const sphere_pos = spheres_.pos.data();
     const double* const sphere_radius = spheres_.radius.data();
+    const uint32_t* const busy_rows_begin = busy_rows_.data();
+    const uint32_t* const busy_rows_end = busy_rows_begin + busy_rows_.size();
     for (int part = 0; part < 2; ++part) {
       const IndexRange rows = thread_range(row_bounds, threads, tid, part);
-      for (size_t i = rows.begin; i < rows.end; ++i) {
+      const uint32_t* const busy_first =
+          std::lower_bound(busy_rows_begin, busy_rows_end, static_cast<uint32_t>(rows.begin));
+      const uint32_t* const busy_last = std::lower_bound(busy_first, busy_rows_end, static_cast<uint32_t>(rows.end));
+      for (const uint32_t* busy = busy_first; busy != busy_last; ++busy) {
+        const size_t i = *busy;
         const uint32_t bi = spheres_.body[i];
         const Vec3& pi = sphere_pos[i];
         const double ri = sphere_radius[i];

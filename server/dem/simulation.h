@@ -248,6 +248,12 @@ class Simulation {
   // only when the list changed: at this build, this many spheres and pairs.
   std::vector<size_t> thread_row_bounds_;
   std::array<uint64_t, 3> row_split_of_ = {UINT64_MAX, 0, 0};
+  // The spheres with a listed pair or a wall they may touch, ascending: the force
+  // loop passes over the others (two thirds of the small pile's rows, its grains
+  // in flight and its platform's), found again when the list, the walls or the
+  // spheres change: at this list revision, this many walls and spheres.
+  std::vector<uint32_t> busy_rows_;
+  std::array<uint64_t, 3> busy_rows_of_ = {UINT64_MAX, 0, 0};
   std::vector<size_t> body_bounds_;  // scratch of body_ranges
   SimulationStats stats_;
   bool forces_ready_ = false;

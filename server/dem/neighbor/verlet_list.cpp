@@ -285,6 +285,7 @@ void VerletList::split_rows(int parts, std::vector<size_t>& bounds) const {
 }
 
 void VerletList::note_contacts_from_states() {
+  ++revision_;  // every change of the rows ends here
   holds_.resize(states_.size());
   for (size_t k = 0; k < states_.size(); ++k) holds_[k] = states_[k].active;
 }

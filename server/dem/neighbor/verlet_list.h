@@ -77,6 +77,9 @@ class VerletList {
   /// bodies its contacts touch (docs/performance.md, thirteenth round).
   void split_rows(int parts, std::vector<size_t>& bounds) const;
   uint64_t builds() const { return builds_; }
+  /// Counts every change of the rows (a build, an append, a renumbering, a load):
+  /// what was derived from them is current while this is.
+  uint64_t revision() const { return revision_; }
 
   void save_state(StateWriter& out) const;
   void load_state(StateReader& in);
@@ -94,6 +97,7 @@ class VerletList {
   std::vector<Vec3> built_pos_;
   std::vector<double> built_reach_;  // each sphere's reach at the last build (0: fixed)
   uint64_t builds_ = 0;
+  uint64_t revision_ = 0;
   // Scratch reused between builds.
   std::vector<uint32_t> cell_start_, cell_of_, sorted_;
   struct CellSphere {
