@@ -313,12 +313,20 @@ BulkDensity bulk_density_in_cube(const std::vector<PileSphere>& spheres, double 
   for (long m = 0; m < points; ++m) {
     const Vec3 u = (0.5 + alpha.array() * static_cast<double>(m + 1)).unaryExpr([](double v) { return v - std::floor(v); });
     const Vec3 p = lo + side * u;
-    // The point is inside the cube, so its cell and the cells around it are on the grid.
-    const int cx = cell_of(p.x(), origin.x()), cy = cell_of(p.y(), origin.y()), cz = cell_of(p.z(), origin.z());
+    // A sphere holding the point has its centre within r_max of it, so in the
+    // point's cell or, along each axis, the neighbour on the point's nearer side
+    // (cells are 2 r_max wide): 8 cells, not 27. The point is inside the cube,
+    // so those are on the grid.
+    int first[3];
+    for (int axis = 0; axis < 3; ++axis) {
+      const double along = (p[axis] - origin[axis]) / cell;
+      const int c = cell_of(p[axis], origin[axis]);
+      first[axis] = along - c < 0.5 ? c - 1 : c;
+    }
     bool hit = false;
-    for (int z = cz - 1; z <= cz + 1 && !hit; ++z)
-      for (int y = cy - 1; y <= cy + 1 && !hit; ++y)
-        for (int x = cx - 1; x <= cx + 1 && !hit; ++x) {
+    for (int z = first[2]; z <= first[2] + 1 && !hit; ++z)
+      for (int y = first[1]; y <= first[1] + 1 && !hit; ++y)
+        for (int x = first[0]; x <= first[0] + 1 && !hit; ++x) {
           const size_t c = index(x, y, z);
           for (uint32_t k = start[c]; k < start[c + 1]; ++k) {
             const auto* s = sorted[k];
