@@ -89,8 +89,10 @@ class Simulation {
   /// Below this many bodies the per-body passes outside the force pass (drift,
   /// kick, the rebuild check) stay on one thread: forking costs more than they
   /// do (docs/performance.md, the pouring pile). The force pass's reduction runs
-  /// on its team at any size.
-  static constexpr size_t kParallelBodies = 4096;
+  /// on its team at any size. 4096 until the seventeenth round, where 2048 (and
+  /// 1024) ran the thesis scene at E/1000 on two threads to 0.15 s in 6.7 s
+  /// against 7.0 s (medians of four in turn); `quick` on two threads the same.
+  static constexpr size_t kParallelBodies = 2048;
 
   Simulation(SimulationConfig config, InteractionTable interactions);
 
