@@ -299,6 +299,26 @@ double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* v
   double* const torque = bodies.torque.data()->data();
   const double* const pos = bodies.pos.data()->data();
   const size_t lane_begin = 3 * begin, lane_end = 3 * end;
+  if (threads == 1 && !config.drag_enabled) {
+    // One thread and no drag: nothing comes between the buffer, the weight and
+    // the health sum, so one pass does what the three below do, with the same
+    // operations on each lane (the health sum's order does not matter: it is
+    // only tested for being finite).
+    double* const force_buffer = team[0].force->data();
+    double* const torque_buffer = team[0].torque->data();
+    double health = 0.0;
+#pragma omp simd reduction(+ : health)
+    for (size_t k = lane_begin; k < lane_end; ++k) {
+      const double f = (0.0 + force_buffer[k]) + lane_weight[k];
+      const double t = 0.0 + torque_buffer[k];
+      force[k] = f;
+      torque[k] = t;
+      force_buffer[k] = 0.0;
+      torque_buffer[k] = 0.0;
+      health += f + t + pos[k];
+    }
+    return health;
+  }
   {
     double* const force_buffer = team[0].force->data();
     double* const torque_buffer = team[0].torque->data();
