@@ -616,11 +616,10 @@ void Simulation::compute_forces() {
     row_split_of_ = row_split_of;
   }
   const size_t* const row_bounds = thread_row_bounds_.data();
-  const size_t ns = spheres_.size();
-  const std::array<uint64_t, 3> busy_rows_of = {neighbors_.revision(), nw, ns};
+  const std::array<uint64_t, 2> busy_rows_of = {neighbors_.revision(), nw};
   if (busy_rows_of != busy_rows_of_) {
     busy_rows_.clear();
-    for (size_t i = 0; i < ns; ++i) {
+    for (size_t i = 0; i < neighbors_.sphere_count(); ++i) {
       bool busy = neighbors_.begin(i) != neighbors_.end(i);
       for (size_t w = 0; w < nw && !busy; ++w) busy = may_touch_wall_[i * nw + w] != 0;
       if (busy) busy_rows_.push_back(static_cast<uint32_t>(i));

@@ -89,9 +89,8 @@ class Simulation {
   /// Below this many bodies the per-body passes outside the force pass (drift,
   /// kick, the rebuild check) stay on one thread: forking costs more than they
   /// do (docs/performance.md, the pouring pile). The force pass's reduction runs
-  /// on its team at any size. 4096 until the seventeenth round, where 2048 (and
-  /// 1024) ran the thesis scene at E/1000 on two threads to 0.15 s in 6.7 s
-  /// against 7.0 s (medians of four in turn); `quick` on two threads the same.
+  /// on its team at any size. Measured on the thesis scene at two threads
+  /// (docs/performance.md, seventeenth round): 1024 and 2048 alike, 4096 slower.
   static constexpr size_t kParallelBodies = 2048;
 
   Simulation(SimulationConfig config, InteractionTable interactions);
@@ -250,12 +249,13 @@ class Simulation {
   // only when the list changed: at this build, this many spheres and pairs.
   std::vector<size_t> thread_row_bounds_;
   std::array<uint64_t, 3> row_split_of_ = {UINT64_MAX, 0, 0};
-  // The spheres with a listed pair or a wall they may touch, ascending: the force
-  // loop passes over the others (two thirds of the small pile's rows, its grains
-  // in flight and its platform's), found again when the list, the walls or the
-  // spheres change: at this list revision, this many walls and spheres.
+  // The list's rows with a listed pair or a wall they may touch, ascending: the
+  // force loop passes over the others (two thirds of the small pile's rows, its
+  // grains in flight and its platform's), found again when the list's rows or the
+  // walls change (the wall flags are set at a build, for a new sphere, and for a
+  // new wall): at this list revision and this many walls.
   std::vector<uint32_t> busy_rows_;
-  std::array<uint64_t, 3> busy_rows_of_ = {UINT64_MAX, 0, 0};
+  std::array<uint64_t, 2> busy_rows_of_ = {UINT64_MAX, 0};
   std::vector<size_t> body_bounds_;  // scratch of body_ranges
   SimulationStats stats_;
   bool forces_ready_ = false;

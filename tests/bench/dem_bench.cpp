@@ -26,6 +26,9 @@ namespace {
 constexpr double kRadiusM = 300e-6;
 constexpr double kScale = 1e-3;  // E/1000 with eq. 3.4, as the quick preset
 
+// `count` things over the benchmark's time, as a rate.
+benchmark::Counter per_second(double count) { return benchmark::Counter(count, benchmark::Counter::kIsRate); }
+
 // A scene of kRadiusM ice grains at E/1000 with eq. 3.4's adhesion, 0.2 of the
 // Rayleigh step, on config `c`'s other settings.
 Simulation ice_scene(SimulationConfig c) {
@@ -82,7 +85,7 @@ void BM_SettledBed(benchmark::State& state) {
   const uint64_t steps0 = sim.stats().particle_steps;
   for (auto _ : state) sim.step();
   const double particle_steps = static_cast<double>(sim.stats().particle_steps - steps0);
-  state.counters["particle_steps_per_s"] = benchmark::Counter(particle_steps, benchmark::Counter::kIsRate);
+  state.counters["particle_steps_per_s"] = per_second(particle_steps);
   state.counters["contacts_per_particle"] = 2.0 * sim.stats().active_contacts / static_cast<double>(count);
 }
 BENCHMARK(BM_SettledBed)
@@ -126,8 +129,7 @@ void BM_NeighborRebuild(benchmark::State& state) {
   VerletList list(1.2 * kRadiusM);
   for (auto _ : state) list.rebuild(spheres, {}, reach_m, static_cast<int>(state.range(1)));
   state.counters["pairs_per_grain"] = static_cast<double>(list.pair_count()) / static_cast<double>(count);
-  state.counters["grains_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations() * count), benchmark::Counter::kIsRate);
+  state.counters["grains_per_s"] = per_second(static_cast<double>(state.iterations() * count));
 }
 BENCHMARK(BM_NeighborRebuild)
     ->ArgNames({"particles", "threads"})
@@ -141,7 +143,7 @@ void BM_FrozenBed(benchmark::State& state) {
   Simulation sim = settled_bed(count, 1);
   for (uint32_t b = 0; b < sim.bodies().size(); ++b) sim.freeze(b);
   for (auto _ : state) sim.step();
-  state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["steps_per_s"] = per_second(static_cast<double>(state.iterations()));
 }
 BENCHMARK(BM_FrozenBed)->ArgNames({"particles"})->Arg(10000)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
@@ -163,8 +165,7 @@ void BM_FallingGrains(benchmark::State& state) {
     sim.add_sphere(3.0 * kRadiusM * site, Vec3(0, 0, -0.5), kRadiusM, 0);
   }
   for (auto _ : state) sim.step();
-  state.counters["particle_steps_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations() * count), benchmark::Counter::kIsRate);
+  state.counters["particle_steps_per_s"] = per_second(static_cast<double>(state.iterations() * count));
 }
 BENCHMARK(BM_FallingGrains)
     ->ArgNames({"particles", "lanes"})

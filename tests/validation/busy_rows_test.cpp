@@ -16,14 +16,19 @@ namespace {
 constexpr double kScale = 1e-3;
 constexpr double kRadiusM = 0.25e-3;
 constexpr double kFallSpeedMS = 0.5;
+constexpr double kRestitution = 0.6;
+// At 0.2 of the Rayleigh step the impacts leave at 0.594 (plane) and 0.587
+// (grain) of the approach speed: the step's error, which 0.02 bounds.
+constexpr double kRestitutionTolerance = 0.02;
 
 Simulation ice_scene() {
   const MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
   SimulationConfig c;
   c.time_step_s = 0.2 * rayleigh_time_step_s(kRadiusM, ice.density_kg_m3, ice.youngs_modulus_pa, ice.poisson_ratio);
+  c.contact.restitution = contact::RestitutionKind::kConstant;
   c.gravity_m_s2 = Vec3::Zero();
   InteractionTable table({ice});
-  table.set(0, 0, {0.0, 0.3, 0.1, 0.6});  // no adhesion: a bounce is a bounce
+  table.set(0, 0, {0.0, 0.3, 0.1, kRestitution});  // no adhesion: a bounce is a bounce
   return Simulation(c, table);
 }
 
@@ -37,8 +42,8 @@ void run_until(Simulation& sim, double until_s) {
 // A sphere falls from 10 r at 0.5 m/s. Halfway down, a plane is added half a
 // step's travel under it: its row is idle then (no pair, and no wall when the
 // list was built), and the plane must push it from the next step on, before
-// any rebuild. It leaves upward exactly as from the same plane there from the
-// start.
+// any rebuild. It leaves upward at the restitution, exactly as from the same
+// plane there from the start.
 TEST(BusyRows, ASphereInFlightMeetsAWallAddedAfterTheListWasBuilt) {
   const double fall_s = 9.0 * kRadiusM / kFallSpeedMS;
   Simulation added_late = ice_scene();
@@ -52,16 +57,17 @@ TEST(BusyRows, ASphereInFlightMeetsAWallAddedAfterTheListWasBuilt) {
   from_start.add_sphere(Vec3(0, 0, 10.0 * kRadiusM), Vec3(0, 0, -kFallSpeedMS), kRadiusM, 0);
   run_until(from_start, 2.0 * fall_s);
   run_until(added_late, 2.0 * fall_s);
-  EXPECT_GT(added_late.bodies().vel[0].z(), 0.3 * kFallSpeedMS) << "the sphere went through the wall";
+  EXPECT_NEAR(added_late.bodies().vel[0].z() / kFallSpeedMS, kRestitution, kRestitutionTolerance)
+      << "the sphere went through the wall";
   EXPECT_EQ(added_late.bodies().pos[0], from_start.bodies().pos[0]);
   EXPECT_EQ(added_late.bodies().vel[0], from_start.bodies().vel[0]);
 }
 
 // The same sphere, no wall, and a grain at rest below it: there from the start
 // (listed once a rebuild finds the two close) or poured in 4 r below it when it
-// is halfway down (listed when added). Either way it is struck and leaves
-// downward, faster than the falling sphere is left (equal masses, restitution
-// 0.6: 0.8 and 0.2 of the impact speed).
+// is halfway down (listed when added). Either way it is struck head-on: the
+// momentum is kept and the two part at the restitution times the impact speed
+// (equal masses: the struck one leaves at 0.8 of it, the other keeps 0.2).
 TEST(BusyRows, ASphereInFlightStrikesAGrainBelowIt) {
   for (const bool poured_late : {false, true}) {
     Simulation sim = ice_scene();
@@ -75,7 +81,9 @@ TEST(BusyRows, ASphereInFlightStrikesAGrainBelowIt) {
       struck = sim.add_sphere(Vec3(0, 0, 1.0 * kRadiusM), Vec3::Zero(), kRadiusM, 0);
     }
     run_until(sim, 2.0 * fall_s);
-    EXPECT_LT(sim.bodies().vel[struck].z(), -0.5 * kFallSpeedMS) << "went through the grain, poured late: " << poured_late;
-    EXPECT_GT(sim.bodies().vel[falling].z(), -0.5 * kFallSpeedMS) << "poured late: " << poured_late;
+    const double v_struck = sim.bodies().vel[struck].z(), v_falling = sim.bodies().vel[falling].z();
+    EXPECT_NEAR(v_struck + v_falling, -kFallSpeedMS, 1e-12) << "momentum, poured late: " << poured_late;
+    EXPECT_NEAR((v_falling - v_struck) / kFallSpeedMS, kRestitution, kRestitutionTolerance)
+        << "went through the grain, poured late: " << poured_late;
   }
 }

@@ -290,7 +290,9 @@ BulkDensity bulk_density_in_cube(const std::vector<PileSphere>& spheres, double 
   const double cell = 2.0 * r_max;
   const Vec3 origin = lo - Vec3::Constant(cell);
   const int n = static_cast<int>(std::ceil(side / cell)) + 3;
-  auto cell_of = [&](double v, double o) { return std::clamp(static_cast<int>(std::floor((v - o) / cell)), 0, n - 1); };
+  // `along`: a coordinate from the grid's origin in cells.
+  auto cell_at = [&](double along) { return std::clamp(static_cast<int>(std::floor(along)), 0, n - 1); };
+  auto cell_of = [&](double v, double o) { return cell_at((v - o) / cell); };
   auto index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * n + y) * n + x; };
   std::vector<uint32_t> start(static_cast<size_t>(n) * n * n + 1, 0), cell_index(near.size());
   for (size_t k = 0; k < near.size(); ++k) {
@@ -320,7 +322,7 @@ BulkDensity bulk_density_in_cube(const std::vector<PileSphere>& spheres, double 
     int first[3];
     for (int axis = 0; axis < 3; ++axis) {
       const double along = (p[axis] - origin[axis]) / cell;
-      const int c = cell_of(p[axis], origin[axis]);
+      const int c = cell_at(along);
       first[axis] = along - c < 0.5 ? c - 1 : c;
     }
     bool hit = false;

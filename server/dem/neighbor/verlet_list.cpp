@@ -13,13 +13,24 @@ namespace snowpile::dem {
 namespace {
 
 // The one rule for listing a pair: spheres of two bodies, not both fixed (reach
-// 0), closer than r_i + r_j + h_i + h_j at the positions given.
+// 0), closer than r_i + r_j + h_i + h_j. In two parts, so that the cell search
+// can test the distance, which most candidates fail, before it looks up the
+// bodies. The squared distance sums as Eigen's squaredNorm does, (x^2 + y^2) + z^2.
+__attribute__((always_inline)) inline bool close_enough(double dx, double dy, double dz, double radius_i,
+                                                        double radius_j, double reach_i, double reach_j) {
+  const double cut = radius_i + radius_j + reach_i + reach_j;
+  return dx * dx + dy * dy + dz * dz < cut * cut;
+}
+__attribute__((always_inline)) inline bool may_pair(uint32_t body_i, uint32_t body_j, double reach_i,
+                                                    double reach_j) {
+  return body_i != body_j && !(reach_i == 0.0 && reach_j == 0.0);
+}
 __attribute__((always_inline)) inline bool within_reach(const Spheres& spheres, const std::vector<double>& reach,
                                                         uint32_t i, uint32_t j, const Vec3& pos_i,
                                                         const Vec3& pos_j) {
-  if (spheres.body[i] == spheres.body[j] || (reach[i] == 0.0 && reach[j] == 0.0)) return false;
-  const double cut = spheres.radius[i] + spheres.radius[j] + reach[i] + reach[j];
-  return (pos_j - pos_i).squaredNorm() < cut * cut;
+  const Vec3 d = pos_j - pos_i;
+  return may_pair(spheres.body[i], spheres.body[j], reach[i], reach[j]) &&
+         close_enough(d.x(), d.y(), d.z(), spheres.radius[i], spheres.radius[j], reach[i], reach[j]);
 }
 
 }  // namespace
@@ -144,17 +155,13 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
     auto& found = tid == 0 ? found_pairs_ : thread_found_pairs_[tid - 1];
     found.clear();
     const CellSphere* const cs = cell_spheres_.data();
-    // within_reach's rule, in its order of operations, the cheap distance test
-    // first: the same pairs.
     auto search = [&](uint32_t si, uint32_t first, uint32_t last) __attribute__((always_inline)) {
       const CellSphere a = cs[si];
       for (uint32_t sj = first; sj < last; ++sj) {
         const CellSphere& b = cs[sj];
-        const double dx = b.x - a.x, dy = b.y - a.y, dz = b.z - a.z;
-        const double cut = a.radius_m + b.radius_m + a.reach_m + b.reach_m;
-        if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
+        if (!close_enough(b.x - a.x, b.y - a.y, b.z - a.z, a.radius_m, b.radius_m, a.reach_m, b.reach_m)) continue;
         const uint32_t i = sorted_[si], j = sorted_[sj];
-        if (spheres.body[i] == spheres.body[j] || (a.reach_m == 0.0 && b.reach_m == 0.0)) continue;
+        if (!may_pair(spheres.body[i], spheres.body[j], a.reach_m, b.reach_m)) continue;
         found.emplace_back(std::min(i, j), std::max(i, j));
       }
     };
