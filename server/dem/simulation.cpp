@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -147,6 +148,33 @@ void place_member_spheres(const MemberSphereArrays& a, size_t b) {
   for (uint32_t s = s0; s < s0 + a.sphere_count[b]; ++s) {
     a.sphere_pos[s] = a.body_pos[b] + a.orientation[b] * a.offset[s];
   }
+}
+
+// The first half kick and the drift of body b, its member spheres' new
+// positions, and with `estimate` the velocities synchronized Verlet's dashpots
+// see.
+void drift_body(const KickArrays& drift, const MemberSphereArrays& members, Bodies& bodies, size_t b, double dt,
+                bool estimate, Vec3* vel_est, Vec3* omega_est) {
+  switch (drift.motion[b]) {
+    case Motion::kFrozen:
+      break;
+    case Motion::kKinematic:
+      drift.pos[b] += dt * drift.vel[b];
+      break;
+    case Motion::kDynamic:
+      drift.vel[b] += (0.5 * dt * drift.inv_mass[b]) * drift.force[b];
+      drift.ang_mom[b] += 0.5 * dt * drift.torque[b];
+      drift.pos[b] += dt * drift.vel[b];
+      if (drift.sphere_count[b] > 1) {
+        rotate_free_body(bodies.orientation[b], drift.ang_mom[b], bodies.inertia[b], dt);
+        drift.omega[b] = angular_velocity(bodies.orientation[b], drift.ang_mom[b], bodies.inertia[b]);
+      } else {
+        drift.omega[b] = drift.inv_inertia[b] * drift.ang_mom[b];
+      }
+      break;
+  }
+  place_member_spheres(members, b);
+  if (estimate) estimate_velocities(drift, bodies, b, dt, vel_est[b], omega_est[b]);
 }
 
 // The drift and the kick of a scene of single spheres, lane by lane: the
@@ -1147,7 +1175,15 @@ void Simulation::step() {
   Vec3* const omega_est = omega_est_.data();
   const int drift_threads = body_threads();
   refresh_lane_factors();
+  // Each block also tests whether its spheres moved beyond their reach, while
+  // they are at hand: the test's own thread region cost as much as the test on
+  // the thesis scene's two threads (docs/performance.md, eighteenth round).
+  std::atomic<bool> moved_beyond_reach{false};
+  std::atomic<bool>* const moved = &moved_beyond_reach;
+  const VerletList* const listed_pairs = &neighbors_;
+  const Spheres* const spheres = &spheres_;
   if (lanes_apply_) {
+    // One sphere a body, in the bodies' order.
     const LaneArrays lanes(bodies_, spheres_, lane_inv_mass_, lane_inv_inertia_);
     double* const vel_est_lanes = estimate ? vel_est->data() : nullptr;
     double* const omega_est_lanes = estimate ? omega_est->data() : nullptr;
@@ -1157,31 +1193,19 @@ void Simulation::step() {
       } else {
         drift_lanes<false>(lanes, begin, end, dt, nullptr, nullptr);
       }
+      if (listed_pairs->moved_beyond_reach(*spheres, begin, end)) moved->store(true, std::memory_order_relaxed);
     });
   } else {
     const KickArrays drift(bodies_);
     const MemberSphereArrays members(bodies_, spheres_);
-    parallel_ranges(body_ranges(drift_threads), drift_threads, [=, this](size_t b) {
-      switch (drift.motion[b]) {
-        case Motion::kFrozen:
-          break;
-        case Motion::kKinematic:
-          drift.pos[b] += dt * drift.vel[b];
-          break;
-        case Motion::kDynamic:
-          drift.vel[b] += (0.5 * dt * drift.inv_mass[b]) * drift.force[b];
-          drift.ang_mom[b] += 0.5 * dt * drift.torque[b];
-          drift.pos[b] += dt * drift.vel[b];
-          if (drift.sphere_count[b] > 1) {
-            rotate_free_body(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b], dt);
-            drift.omega[b] = angular_velocity(bodies_.orientation[b], drift.ang_mom[b], bodies_.inertia[b]);
-          } else {
-            drift.omega[b] = drift.inv_inertia[b] * drift.ang_mom[b];
-          }
-          break;
+    const uint32_t* const first_sphere = bodies_.first_sphere.data();
+    parallel_blocks(body_ranges(drift_threads), drift_threads, [=, this](size_t begin, size_t end) {
+      for (size_t b = begin; b < end; ++b) drift_body(drift, members, bodies_, b, dt, estimate, vel_est, omega_est);
+      if (begin == end) return;
+      const size_t sphere_end = end < nb ? first_sphere[end] : spheres->size();
+      if (listed_pairs->moved_beyond_reach(*spheres, first_sphere[begin], sphere_end)) {
+        moved->store(true, std::memory_order_relaxed);
       }
-      place_member_spheres(members, b);
-      if (estimate) estimate_velocities(drift, bodies_, b, dt, vel_est[b], omega_est[b]);
     });
   }
   ++steps_since_rebuild_;
@@ -1192,7 +1216,7 @@ void Simulation::step() {
     describe_spheres_to_list(listed);
     neighbors_.append(spheres_, fixed_sphere_, reach_m_);
   }
-  if (neighbors_.needs_rebuild(spheres_, body_threads())) {
+  if (neighbors_.needs_rebuild_given_moves(spheres_, moved_beyond_reach.load(std::memory_order_relaxed))) {
     adapt_skin();
     rebuild_neighbors();
     steps_since_rebuild_ = 0;

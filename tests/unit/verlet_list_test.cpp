@@ -193,6 +193,41 @@ TEST(VerletList, SpheresAddedAfterABuildAreListedWithoutARebuild) {
   EXPECT_THROW(list.append(s, {0, 0}, {0.1 * r, 0.1 * r}), std::invalid_argument);
 }
 
+// The drift's test over a range of spheres: it sees a move in its range alone,
+// leaves the spheres the list does not hold yet to the count, and over ranges
+// that cover every sphere it says what needs_rebuild says. Sphere 1 of four
+// moves past its reach; sphere 4 is poured in after the build.
+TEST(VerletList, TheTestOverRangesOfSpheresAgreesWithTheTestOverAll) {
+  const double r = 1e-4;
+  VerletList list(1.0 * r);
+  Spheres s = touching_row(4, r);
+  list.rebuild(s, {}, {0.05 * r, 0.05 * r, 0.05 * r, 0.05 * r});
+  s.pos[1].x() += 0.06 * r;
+  EXPECT_TRUE(list.moved_beyond_reach(s, 0, 2));
+  EXPECT_TRUE(list.moved_beyond_reach(s, 1, 2));
+  EXPECT_FALSE(list.moved_beyond_reach(s, 2, 4));
+  EXPECT_FALSE(list.moved_beyond_reach(s, 0, 1));
+  EXPECT_FALSE(list.moved_beyond_reach(s, 1, 1));
+  EXPECT_TRUE(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 1) || list.moved_beyond_reach(s, 1, 4)));
+  s.pos[1].x() -= 0.06 * r;
+  EXPECT_FALSE(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 4)));
+  s.pos.emplace_back(s.pos[3] + Vec3(0, 5.0 * r, 0));
+  s.offset.push_back(Vec3::Zero());
+  s.radius.push_back(r);
+  s.body.push_back(4);
+  s.material.push_back(0);
+  EXPECT_FALSE(list.moved_beyond_reach(s, 0, 5));  // sphere 4 is not listed: no move of it
+  EXPECT_FALSE(list.moved_beyond_reach(s, 4, 5));
+  EXPECT_TRUE(list.needs_rebuild_given_moves(s, false));  // but the count calls for a build
+  EXPECT_EQ(list.needs_rebuild_given_moves(s, false), list.needs_rebuild(s));
+  list.append(s, {0}, {0.05 * r});
+  s.pos[4].x() += 0.04 * r;
+  EXPECT_FALSE(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 5)));
+  s.pos[4].x() += 0.02 * r;
+  EXPECT_TRUE(list.moved_beyond_reach(s, 3, 5));
+  EXPECT_EQ(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 5)), list.needs_rebuild(s, 2));
+}
+
 // The fixed flags follow their spheres through a renumbering: reversed, the old
 // sphere 2 (free) becomes 0 and the fixed ones 1 and 2; after a removal the list
 // still saves and loads (its flags and built positions the same length).

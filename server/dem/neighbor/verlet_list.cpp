@@ -35,32 +35,48 @@ __attribute__((always_inline)) inline bool within_reach(const Spheres& spheres, 
 
 }  // namespace
 
-bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
-  if (built_pos_.size() != spheres.size()) return true;
-  const size_t n = spheres.size();
-  // A fixed sphere's reach is 0: its pairs with the other fixed ones are not
-  // listed, so any move of it counts. Over the positions as flat doubles and
-  // without an early exit, so that the loop vectorises (docs/performance.md,
-  // sixteenth round); the squared distance sums as Eigen's squaredNorm does,
-  // (x^2 + y^2) + z^2, so the same spheres count as moved.
-  const double* const pos = spheres.pos.data()->data();
-  const double* const built = built_pos_.data()->data();
-  const double* const reach = built_reach_.data();
-  auto moved_too_far = [=](size_t i) {
+namespace {
+
+// Whether some sphere of [begin, end) moved more than its reach from where it
+// was built. A fixed sphere's reach is 0: its pairs with the other fixed ones
+// are not listed, so any move of it counts. Over the positions as flat doubles
+// and without an early exit, so that the loop vectorises (docs/performance.md,
+// sixteenth round); the squared distance sums as Eigen's squaredNorm does,
+// (x^2 + y^2) + z^2, so the same spheres count as moved.
+bool any_moved_too_far(const double* pos, const double* built, const double* reach, size_t begin, size_t end) {
+  int moved = 0;
+#pragma omp simd reduction(| : moved)
+  for (size_t i = begin; i < end; ++i) {
     const double dx = pos[3 * i] - built[3 * i];
     const double dy = pos[3 * i + 1] - built[3 * i + 1];
     const double dz = pos[3 * i + 2] - built[3 * i + 2];
-    return dx * dx + dy * dy + dz * dz > reach[i] * reach[i];
-  };
-  int moved = 0;
-  if (threads <= 1) {  // no one-thread region: its barrier is a system call (dem/parallel.h)
-#pragma omp simd reduction(| : moved)
-    for (size_t i = 0; i < n; ++i) moved |= moved_too_far(i);
-    return moved != 0;
+    moved |= dx * dx + dy * dy + dz * dz > reach[i] * reach[i];
   }
-#pragma omp parallel for simd schedule(static) num_threads(threads) reduction(| : moved)
-  for (size_t i = 0; i < n; ++i) moved |= moved_too_far(i);
   return moved != 0;
+}
+
+}  // namespace
+
+bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
+  if (built_pos_.size() != spheres.size()) return true;
+  const size_t n = spheres.size();
+  const double* const pos = spheres.pos.data()->data();
+  const double* const built = built_pos_.data()->data();
+  const double* const reach = built_reach_.data();
+  if (threads <= 1) return any_moved_too_far(pos, built, reach, 0, n);  // no one-thread region (dem/parallel.h)
+  int moved = 0;
+#pragma omp parallel num_threads(threads) reduction(| : moved)
+  {
+    const size_t t = static_cast<size_t>(omp_get_thread_num()), parts = static_cast<size_t>(omp_get_num_threads());
+    moved |= any_moved_too_far(pos, built, reach, t * n / parts, (t + 1) * n / parts);
+  }
+  return moved != 0;
+}
+
+bool VerletList::moved_beyond_reach(const Spheres& spheres, size_t begin, size_t end) const {
+  end = std::min(end, built_pos_.size());
+  if (begin >= end) return false;
+  return any_moved_too_far(spheres.pos.data()->data(), built_pos_.data()->data(), built_reach_.data(), begin, end);
 }
 
 void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fixed,

@@ -27,6 +27,16 @@ class VerletList {
   /// splits the scan (worth it for thousands).
   bool needs_rebuild(const Spheres& spheres, int threads = 1) const;
 
+  /// needs_rebuild's test of the moves over spheres [begin, end) alone, those of
+  /// them listed at the last build or append: for the pass that has just moved
+  /// them, on its own thread (Simulation::step's drift), so that the test needs
+  /// no pass and no thread region of its own.
+  bool moved_beyond_reach(const Spheres& spheres, size_t begin, size_t end) const;
+  /// needs_rebuild with the moves of every listed sphere already tested.
+  bool needs_rebuild_given_moves(const Spheres& spheres, bool moved_beyond_reach) const {
+    return moved_beyond_reach || built_pos_.size() != spheres.size();
+  }
+
   /// Rebuilds the pair list in O(N) with a cell grid; pairs inside one body are
   /// left out, and so are pairs of two spheres marked `fixed` (empty: none), which
   /// are at rest and so cannot meet while they stay so (a fixed sphere's reach is
