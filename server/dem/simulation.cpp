@@ -375,9 +375,20 @@ double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* v
 #pragma omp simd
   for (size_t k = lane_begin; k < lane_end; ++k) force[k] += lane_weight[k];
   if (config.drag_enabled) {
+    // Drag::force body by body, its 3-vectors as flat doubles so that the loop
+    // vectorises over bodies: the same operations in the same order.
     const Drag drag(config.drag);
-    Vec3* const body_force = bodies.force.data();
-    for (size_t b = begin; b < end; ++b) body_force[b] += drag.force(vel_seen[b], bodies.volume_radius[b]);
+    const Vec3 air = drag.air_velocity_m_s();
+    const double* const vel = vel_seen->data();
+    const double* const radius = bodies.volume_radius.data();
+#pragma omp simd
+    for (size_t b = begin; b < end; ++b) {
+      const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
+      const double factor = drag.factor_n_s_m((ux * ux + uy * uy) + uz * uz, radius[b]);
+      force[3 * b] += factor * ux;
+      force[3 * b + 1] += factor * uy;
+      force[3 * b + 2] += factor * uz;
+    }
   }
   double health = 0.0;
 #pragma omp simd reduction(+ : health)

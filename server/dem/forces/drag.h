@@ -4,6 +4,7 @@
 /// particle density, which is a typo for the physical Reynolds number.
 #include <cmath>
 
+#include "server/dem/forces/exp_log.h"
 #include "server/dem/types.h"
 
 namespace snowpile::dem {
@@ -18,10 +19,11 @@ struct DragParams {
 /// 0.5 rho_air C_D pi R^2 |u| u (u = v_air - v, eqs. 2.22, 2.25) is computed in
 /// Stokes' form: since C_D = 24/Re (1 + 0.15 Re^0.687) below Re = 1000 (eq. 2.23),
 /// it equals 6 pi mu_air R u (1 + 0.15 Re^0.687), and Re^0.687 = (Re^2)^0.3435.
-/// So neither |u| nor a division is needed, only exp and log where Re > 0.5
-/// (glibc's pair takes 8 ns where its pow takes 10.5): the root, the two
-/// divisions and pow of the first form were a fifth of the `quick` preset's
-/// time (docs/performance.md, twelfth round).
+/// So neither |u| nor a division is needed, only a logarithm and an exponential
+/// (the root, the two divisions and pow of the first form were a fifth of the
+/// `quick` preset's time: docs/performance.md, twelfth round). Those are
+/// plain_log and plain_exp, and the regimes are selected, not branched to, so
+/// that a loop over bodies vectorises (eighteenth round).
 class Drag {
  public:
   explicit Drag(const DragParams& p)
@@ -33,16 +35,21 @@ class Drag {
   /// The force on a sphere of radius R moving at v; none at rest.
   Vec3 force(const Vec3& particle_velocity_m_s, double radius_m) const {
     const Vec3 u = air_velocity_m_s_ - particle_velocity_m_s;
-    const double u2 = u.squaredNorm();
+    return factor_n_s_m(u.squaredNorm(), radius_m) * u;
+  }
+
+  /// The force is this factor times u = v_air - v, for |u|^2 = u2.
+  [[gnu::always_inline]] double factor_n_s_m(double u2, double radius_m) const {
     const double re_per_speed = reynolds_per_speed_radius_ * radius_m;
     const double re2 = re_per_speed * re_per_speed * u2;
-    if (re2 >= kNewtonReynolds * kNewtonReynolds) {
-      return (newton_per_radius2_ * radius_m * radius_m * std::sqrt(u2)) * u;
-    }
-    double correction = 1.0;
-    if (re2 > kStokesReynolds * kStokesReynolds) correction += 0.15 * std::exp(0.5 * 0.687 * std::log(re2));
-    return (stokes_per_radius_ * radius_m * correction) * u;
+    const double power = plain_exp(0.5 * 0.687 * plain_log(re2));
+    const double correction = re2 > kStokesReynolds * kStokesReynolds ? 1.0 + 0.15 * power : 1.0;
+    const double stokes = stokes_per_radius_ * radius_m * correction;
+    const double newton = newton_per_radius2_ * radius_m * radius_m * std::sqrt(u2);
+    return re2 >= kNewtonReynolds * kNewtonReynolds ? newton : stokes;
   }
+
+  const Vec3& air_velocity_m_s() const { return air_velocity_m_s_; }
 
   /// Re = rho_air |v_air - v| 2R / mu_air.
   static double reynolds(const DragParams& p, double speed_m_s, double radius_m) {
