@@ -106,6 +106,15 @@ HalfKick half_kick(const KickArrays& a, const Bodies& bodies, size_t b, double d
   return k;
 }
 
+// The closing half kick of body b, where it is integrated.
+void kick_body(const KickArrays& kick, const Bodies& bodies, size_t b, double dt) {
+  if (kick.motion[b] != Motion::kDynamic) return;
+  const HalfKick k = half_kick(kick, bodies, b, dt);
+  kick.vel[b] = k.vel;
+  kick.ang_mom[b] = k.ang_mom;
+  kick.omega[b] = k.omega;
+}
+
 // The velocities synchronized Verlet's dashpots see, from the half-step ones
 // after the drift: v(n+1/2) + dt/2 a(n) and the spin of L(n+1/2) + dt/2 T(n);
 // the bodies' own where they are not integrated.
@@ -611,7 +620,7 @@ double Simulation::mechanical_energy_j() const {
   return e;
 }
 
-void Simulation::compute_forces() {
+void Simulation::compute_forces(bool closing_kick) {
   const size_t nb = bodies_.size();
   const size_t nw = walls_.size();
   const double dt = config_.time_step_s;
@@ -829,23 +838,30 @@ void Simulation::compute_forces() {
     thread_pass_[tid].torque = torque.data();
 #pragma omp barrier
 
-    // Reduce the per-thread buffers, then add body forces.
+    // Reduce the per-thread buffers, then add body forces; with closing_kick,
+    // kick each body as soon as its force is whole (Simulation::step).
     auto reduce = [&]<int kThreads>() {
       const ForceReduction<ThreadForcePass, kThreads> body_force(thread_pass_.data(), threads, bodies_,
                                                                  vel_seen.data(), config_);
+      const KickArrays kick(bodies_);
       Vec3 health_sum = Vec3::Zero();
       for (int part = 0; part < 2; ++part) {
         const IndexRange bodies = thread_range(body_bounds, threads, tid, part);
-        for (size_t b = bodies.begin; b < bodies.end; ++b) health_sum += body_force(b);
+        for (size_t b = bodies.begin; b < bodies.end; ++b) {
+          health_sum += body_force(b);
+          if (closing_kick) kick_body(kick, bodies_, b, dt);
+        }
       }
       health += health_sum.sum();
 #pragma omp barrier
     };
     if (lanes_apply_) {
+      const LaneArrays lanes(bodies_, spheres_, lane_inv_mass_, lane_inv_inertia_);
       for (int part = 0; part < 2; ++part) {
         const IndexRange bodies = thread_range(body_bounds, threads, tid, part);
         health += reduce_lanes(thread_pass_.data(), threads, bodies_, vel_seen.data(), lane_weight_.data(), config_,
                                bodies.begin, bodies.end);
+        if (closing_kick) kick_lanes(lanes, bodies.begin, bodies.end, dt);
       }
 #pragma omp barrier
     } else if (threads == 1) {
@@ -913,13 +929,15 @@ void Simulation::freeze(uint32_t b) {
   bodies_.ang_mom[b].setZero();
 }
 
-void Simulation::wake_flagged() {
+void Simulation::wake_flagged(bool closing_kick) {
   if (!wake_flags_set_) return;
+  const KickArrays kick(bodies_);
   for (size_t b = 0; b < wake_.size(); ++b) {
     if (!wake_[b] || bodies_.motion[b] != Motion::kFrozen) continue;
     bodies_.motion[b] = Motion::kDynamic;
     refresh_lane_motion(b);
     energy_reference_j_ += body_energy_j(b);
+    if (closing_kick) kick_body(kick, bodies_, b, config_.time_step_s);
   }
 }
 
@@ -1232,26 +1250,12 @@ void Simulation::step() {
     rebuild_neighbors();
     steps_since_rebuild_ = 0;
   }
-  compute_forces();
-  wake_flagged();
-  // Again: a rebuild may have reordered the bodies. The lanes are current:
-  // compute_forces refilled them after the rebuild, and a body woken since
-  // rewrote its own.
-  const int kick_threads = body_threads();
-  if (lanes_apply_) {
-    const LaneArrays lanes(bodies_, spheres_, lane_inv_mass_, lane_inv_inertia_);
-    parallel_blocks(body_ranges(kick_threads), kick_threads,
-                    [=](size_t begin, size_t end) { kick_lanes(lanes, begin, end, dt); });
-  } else {
-    const KickArrays kick(bodies_);
-    parallel_ranges(body_ranges(kick_threads), kick_threads, [=, this](size_t b) {
-      if (kick.motion[b] != Motion::kDynamic) return;
-      const HalfKick k = half_kick(kick, bodies_, b, dt);
-      kick.vel[b] = k.vel;
-      kick.ang_mom[b] = k.ang_mom;
-      kick.omega[b] = k.omega;
-    });
-  }
+  // The closing half kick runs in the force pass, body by body as each force is
+  // whole: its own thread region cost as much as the kick on the thesis scene's
+  // two threads (docs/performance.md, eighteenth round). The bodies woken by
+  // this pass were frozen there, so they take theirs as they wake.
+  compute_forces(true);
+  wake_flagged(true);
   ++stats_.steps;
   stats_.simulated_time_s += dt;
   stats_.particle_steps += nb;

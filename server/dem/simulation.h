@@ -186,7 +186,9 @@ class Simulation {
   /// neighbor list's rebuild and append read them.
   void describe_spheres_to_list(size_t first);
   void update_sphere_positions();
-  void compute_forces();
+  /// The forces on every body; with closing_kick, each body's closing half kick
+  /// too, once its force is whole.
+  void compute_forces(bool closing_kick = false);
   void check_energy();
   void ensure_wall_states();
   /// Rebuilds the neighbor list and, with it, which spheres can reach a wall
@@ -207,7 +209,9 @@ class Simulation {
   uint32_t push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Quat& orientation, const Vec3& inertia,
                      double mass_kg, double volume_radius_m, Motion motion,
                      const std::vector<MemberSphere>& members_body_frame, uint16_t material, uint32_t type);
-  void wake_flagged();
+  /// Wakes the frozen bodies the force pass flagged; with closing_kick, gives
+  /// each the closing half kick the force pass left it (it was frozen there).
+  void wake_flagged(bool closing_kick);
   double body_energy_j(size_t b) const;
   /// Fills the lane factors (lane_inv_mass_ and the rest) when the bodies' motions, number
   /// or order changed since they were filled.
