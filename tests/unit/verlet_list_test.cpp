@@ -225,7 +225,7 @@ TEST(VerletList, TheTestOverRangesOfSpheresAgreesWithTheTestOverAll) {
   EXPECT_FALSE(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 5)));
   s.pos[4].x() += 0.02 * r;
   EXPECT_TRUE(list.moved_beyond_reach(s, 3, 5));
-  EXPECT_EQ(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 5)), list.needs_rebuild(s, 2));
+  EXPECT_EQ(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 5)), list.needs_rebuild(s));
 }
 
 // The fixed flags follow their spheres through a renumbering: reversed, the old

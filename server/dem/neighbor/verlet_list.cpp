@@ -33,10 +33,6 @@ __attribute__((always_inline)) inline bool within_reach(const Spheres& spheres, 
          close_enough(d.x(), d.y(), d.z(), spheres.radius[i], spheres.radius[j], reach[i], reach[j]);
 }
 
-}  // namespace
-
-namespace {
-
 // Whether some sphere of [begin, end) moved more than its reach from where it
 // was built. A fixed sphere's reach is 0: its pairs with the other fixed ones
 // are not listed, so any move of it counts. Over the positions as flat doubles
@@ -57,20 +53,8 @@ bool any_moved_too_far(const double* pos, const double* built, const double* rea
 
 }  // namespace
 
-bool VerletList::needs_rebuild(const Spheres& spheres, int threads) const {
-  if (built_pos_.size() != spheres.size()) return true;
-  const size_t n = spheres.size();
-  const double* const pos = spheres.pos.data()->data();
-  const double* const built = built_pos_.data()->data();
-  const double* const reach = built_reach_.data();
-  if (threads <= 1) return any_moved_too_far(pos, built, reach, 0, n);  // no one-thread region (dem/parallel.h)
-  int moved = 0;
-#pragma omp parallel num_threads(threads) reduction(| : moved)
-  {
-    const size_t t = static_cast<size_t>(omp_get_thread_num()), parts = static_cast<size_t>(omp_get_num_threads());
-    moved |= any_moved_too_far(pos, built, reach, t * n / parts, (t + 1) * n / parts);
-  }
-  return moved != 0;
+bool VerletList::needs_rebuild(const Spheres& spheres) const {
+  return needs_rebuild_given_moves(spheres, moved_beyond_reach(spheres, 0, spheres.size()));
 }
 
 bool VerletList::moved_beyond_reach(const Spheres& spheres, size_t begin, size_t end) const {

@@ -23,9 +23,8 @@ class VerletList {
   double skin_m() const { return skin_m_; }
 
   /// True when some sphere moved more than its reach since the last build, a
-  /// sphere built as fixed moved at all, or the sphere count changed. `threads` > 1
-  /// splits the scan (worth it for thousands).
-  bool needs_rebuild(const Spheres& spheres, int threads = 1) const;
+  /// sphere built as fixed moved at all, or the sphere count changed.
+  bool needs_rebuild(const Spheres& spheres) const;
 
   /// needs_rebuild's test of the moves over spheres [begin, end) alone, those of
   /// them listed at the last build or append: for the pass that has just moved
