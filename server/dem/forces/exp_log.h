@@ -10,7 +10,9 @@
 /// Both reduce the argument by a power of two and sum a Taylor series on what
 /// is left; the relative error is a few units in the last place (unit test
 /// ExpLog.*, against glibc).
+#include <array>
 #include <bit>
+#include <cstddef>
 #include <cstdint>
 
 namespace snowpile::dem {
@@ -25,6 +27,24 @@ inline constexpr double kLog2E = 1.44269504088896338700;
 // then stands in its low mantissa bits.
 inline constexpr double kRoundingShift = 6755399441055744.0;
 inline constexpr double kSqrt2 = 1.41421356237309504880;
+
+// c[0] x^(N-1) + ... + c[N-1] by Horner's rule, unrolled (a loop inside the
+// callers' loops over bodies would keep those from vectorising).
+template <size_t N>
+[[gnu::always_inline]] inline double horner(double x, const std::array<double, N>& c) {
+  double sum = c[0];
+#pragma GCC unroll 16
+  for (size_t i = 1; i < N; ++i) sum = sum * x + c[i];
+  return sum;
+}
+
+// 1/19, 1/17, ..., 1/3: atanh's series after its first term, in s^2.
+inline constexpr std::array<double, 9> kAtanhSeries = {1.0 / 19.0, 1.0 / 17.0, 1.0 / 15.0, 1.0 / 13.0, 1.0 / 11.0,
+                                                       1.0 / 9.0,  1.0 / 7.0,  1.0 / 5.0,  1.0 / 3.0};
+// 1/13!, 1/12!, ..., 1/2!: e^r's series after its first two terms.
+inline constexpr std::array<double, 12> kExpSeries = {
+    1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0, 1.0 / 40320.0,
+    1.0 / 5040.0,       1.0 / 720.0,       1.0 / 120.0,      1.0 / 24.0,      1.0 / 6.0,      0.5};
 }  // namespace exp_log_detail
 
 /// ln x for normal positive finite x. For 0, subnormals, infinities and NaN the
@@ -45,15 +65,7 @@ inline constexpr double kSqrt2 = 1.41421356237309504880;
   // 2 (s + s^3/3 + ... + s^19/19) leaves s^21/21 / s < 4e-17 out.
   const double s = (m - 1.0) / (m + 1.0);
   const double z = s * s;
-  double series = 1.0 / 19.0;
-  series = series * z + 1.0 / 17.0;
-  series = series * z + 1.0 / 15.0;
-  series = series * z + 1.0 / 13.0;
-  series = series * z + 1.0 / 11.0;
-  series = series * z + 1.0 / 9.0;
-  series = series * z + 1.0 / 7.0;
-  series = series * z + 1.0 / 5.0;
-  series = series * z + 1.0 / 3.0;
+  const double series = horner(z, kAtanhSeries);
   const double ln_m = 2.0 * s + 2.0 * s * (z * series);
   return e * kLn2Hi + (ln_m + e * kLn2Lo);
 }
@@ -66,18 +78,7 @@ inline constexpr double kSqrt2 = 1.41421356237309504880;
   const double k = shifted - kRoundingShift;
   const double r = (y - k * kLn2Hi) - k * kLn2Lo;
   // e^r to r^13/13!: the first term left out, r^14/14!, is below 5e-18.
-  double series = 1.0 / 6227020800.0;
-  series = series * r + 1.0 / 479001600.0;
-  series = series * r + 1.0 / 39916800.0;
-  series = series * r + 1.0 / 3628800.0;
-  series = series * r + 1.0 / 362880.0;
-  series = series * r + 1.0 / 40320.0;
-  series = series * r + 1.0 / 5040.0;
-  series = series * r + 1.0 / 720.0;
-  series = series * r + 1.0 / 120.0;
-  series = series * r + 1.0 / 24.0;
-  series = series * r + 1.0 / 6.0;
-  series = series * r + 0.5;
+  const double series = horner(r, kExpSeries);
   const double e_r = 1.0 + (r + r * (r * series));
   // 2^k from k's bits in `shifted`: its integer part is 1.5 * 2^52 + k.
   const int64_t k_int = std::bit_cast<int64_t>(shifted) - std::bit_cast<int64_t>(kRoundingShift);
