@@ -929,7 +929,7 @@ void Simulation::freeze(uint32_t b) {
   bodies_.ang_mom[b].setZero();
 }
 
-void Simulation::wake_flagged(bool closing_kick) {
+void Simulation::wake_flagged() {
   if (!wake_flags_set_) return;
   const KickArrays kick(bodies_);
   for (size_t b = 0; b < wake_.size(); ++b) {
@@ -937,7 +937,7 @@ void Simulation::wake_flagged(bool closing_kick) {
     bodies_.motion[b] = Motion::kDynamic;
     refresh_lane_motion(b);
     energy_reference_j_ += body_energy_j(b);
-    if (closing_kick) kick_body(kick, bodies_, b, config_.time_step_s);
+    kick_body(kick, bodies_, b, config_.time_step_s);
   }
 }
 
@@ -1255,7 +1255,7 @@ void Simulation::step() {
   // two threads (docs/performance.md, eighteenth round). The bodies woken by
   // this pass were frozen there, so they take theirs as they wake.
   compute_forces(true);
-  wake_flagged(true);
+  wake_flagged();
   ++stats_.steps;
   stats_.simulated_time_s += dt;
   stats_.particle_steps += nb;

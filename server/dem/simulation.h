@@ -209,9 +209,9 @@ class Simulation {
   uint32_t push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Quat& orientation, const Vec3& inertia,
                      double mass_kg, double volume_radius_m, Motion motion,
                      const std::vector<MemberSphere>& members_body_frame, uint16_t material, uint32_t type);
-  /// Wakes the frozen bodies the force pass flagged; with closing_kick, gives
-  /// each the closing half kick the force pass left it (it was frozen there).
-  void wake_flagged(bool closing_kick);
+  /// Wakes the frozen bodies the force pass flagged and gives each the closing
+  /// half kick the force pass left it (it was frozen there).
+  void wake_flagged();
   double body_energy_j(size_t b) const;
   /// Fills the lane factors (lane_inv_mass_ and the rest) when the bodies' motions, number
   /// or order changed since they were filled.

@@ -194,9 +194,9 @@ TEST(VerletList, SpheresAddedAfterABuildAreListedWithoutARebuild) {
 }
 
 // The drift's test over a range of spheres: it sees a move in its range alone,
-// leaves the spheres the list does not hold yet to the count, and over ranges
-// that cover every sphere it says what needs_rebuild says. Sphere 1 of four
-// moves past its reach; sphere 4 is poured in after the build.
+// leaves the spheres the list does not hold yet to the count, and ranges that
+// cover every sphere answer as needs_rebuild does. Sphere 1 of four moves past
+// its reach; sphere 4 is poured in after the build.
 TEST(VerletList, TheTestOverRangesOfSpheresAgreesWithTheTestOverAll) {
   const double r = 1e-4;
   VerletList list(1.0 * r);
@@ -209,8 +209,10 @@ TEST(VerletList, TheTestOverRangesOfSpheresAgreesWithTheTestOverAll) {
   EXPECT_FALSE(list.moved_beyond_reach(s, 0, 1));
   EXPECT_FALSE(list.moved_beyond_reach(s, 1, 1));
   EXPECT_TRUE(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 1) || list.moved_beyond_reach(s, 1, 4)));
+  EXPECT_TRUE(list.needs_rebuild(s));
   s.pos[1].x() -= 0.06 * r;
   EXPECT_FALSE(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 4)));
+  EXPECT_FALSE(list.needs_rebuild(s));
   s.pos.emplace_back(s.pos[3] + Vec3(0, 5.0 * r, 0));
   s.offset.push_back(Vec3::Zero());
   s.radius.push_back(r);
@@ -219,13 +221,16 @@ TEST(VerletList, TheTestOverRangesOfSpheresAgreesWithTheTestOverAll) {
   EXPECT_FALSE(list.moved_beyond_reach(s, 0, 5));  // sphere 4 is not listed: no move of it
   EXPECT_FALSE(list.moved_beyond_reach(s, 4, 5));
   EXPECT_TRUE(list.needs_rebuild_given_moves(s, false));  // but the count calls for a build
-  EXPECT_EQ(list.needs_rebuild_given_moves(s, false), list.needs_rebuild(s));
+  EXPECT_TRUE(list.needs_rebuild(s));
   list.append(s, {0}, {0.05 * r});
   s.pos[4].x() += 0.04 * r;
   EXPECT_FALSE(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 5)));
-  s.pos[4].x() += 0.02 * r;
+  EXPECT_FALSE(list.needs_rebuild(s));
+  s.pos[4].x() += 0.02 * r;  // 0.06 r from where it was appended
+  EXPECT_FALSE(list.moved_beyond_reach(s, 0, 4));
   EXPECT_TRUE(list.moved_beyond_reach(s, 3, 5));
-  EXPECT_EQ(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 5)), list.needs_rebuild(s));
+  EXPECT_TRUE(list.needs_rebuild_given_moves(s, list.moved_beyond_reach(s, 0, 3) || list.moved_beyond_reach(s, 3, 5)));
+  EXPECT_TRUE(list.needs_rebuild(s));
 }
 
 // The fixed flags follow their spheres through a renumbering: reversed, the old

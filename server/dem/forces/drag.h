@@ -42,8 +42,12 @@ class Drag {
   [[gnu::always_inline]] double factor_n_s_m(double u2, double radius_m) const {
     const double re_per_speed = reynolds_per_speed_radius_ * radius_m;
     const double re2 = re_per_speed * re_per_speed * u2;
-    const double power = plain_exp(0.5 * 0.687 * plain_log(re2));
-    const double correction = re2 > kStokesReynolds * kStokesReynolds ? 1.0 + 0.15 * power : 1.0;
+    // Only past Stokes' limit: a call body by body (Drag::force) skips the
+    // power for a grain at rest; a vectorised loop computes it in every lane and
+    // selects it away.
+    const double correction = re2 > kStokesReynolds * kStokesReynolds
+                                  ? 1.0 + 0.15 * plain_exp(0.5 * 0.687 * plain_log(re2))
+                                  : 1.0;
     const double stokes = stokes_per_radius_ * radius_m * correction;
     const double newton = newton_per_radius2_ * radius_m * radius_m * std::sqrt(u2);
     return re2 >= kNewtonReynolds * kNewtonReynolds ? newton : stokes;

@@ -31,9 +31,10 @@ class VerletList {
   /// them, on its own thread (Simulation::step's drift), so that the test needs
   /// no pass and no thread region of its own.
   bool moved_beyond_reach(const Spheres& spheres, size_t begin, size_t end) const;
-  /// needs_rebuild with the moves of every listed sphere already tested.
-  bool needs_rebuild_given_moves(const Spheres& spheres, bool moved_beyond_reach) const {
-    return moved_beyond_reach || built_pos_.size() != spheres.size();
+  /// needs_rebuild with the moves of every listed sphere already tested
+  /// (`some_moved`: moved_beyond_reach over ranges that cover them all).
+  bool needs_rebuild_given_moves(const Spheres& spheres, bool some_moved) const {
+    return some_moved || built_pos_.size() != spheres.size();
   }
 
   /// Rebuilds the pair list in O(N) with a cell grid; pairs inside one body are
