@@ -1,6 +1,7 @@
 // Speed of the DEM core (label `bench`, not in the default suite):
 //   ./build/tests/bench/dem_bench --benchmark_counters_tabular=true
-// Counters: particle_steps_per_s (what the issue compares), contacts per particle.
+// Counters: particle_steps_per_s (what the issue compares), contacts per particle,
+// contact_steps_per_s (each touching pair once a step).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -85,8 +86,13 @@ void BM_SettledBed(benchmark::State& state) {
   const uint64_t steps0 = sim.stats().particle_steps;
   for (auto _ : state) sim.step();
   const double particle_steps = static_cast<double>(sim.stats().particle_steps - steps0);
+  const double contacts_per_particle = 2.0 * sim.stats().active_contacts / static_cast<double>(count);
   state.counters["particle_steps_per_s"] = per_second(particle_steps);
-  state.counters["contacts_per_particle"] = 2.0 * sim.stats().active_contacts / static_cast<double>(count);
+  state.counters["contacts_per_particle"] = contacts_per_particle;
+  // The beds differ in contacts a particle (9.4, 10.8 and 8.2 at 10^3, 10^4 and
+  // 10^5): a contact costs most of a step, so this rate shows what the size alone
+  // does (the last step's contacts, a bed at rest keeping about the same).
+  state.counters["contact_steps_per_s"] = per_second(0.5 * contacts_per_particle * particle_steps);
 }
 BENCHMARK(BM_SettledBed)
     ->ArgNames({"particles", "threads", "shuffled", "reorder"})
