@@ -1,0 +1,131 @@
+#!/bin/bash
+# The whole thesis preset on this machine, as long as it takes (hours on 2 cores), through
+# a daemon of its own: it checkpoints every minute, so a reboot or a killed session loses
+# at most that. Run the same command again and it resumes where it stopped.
+#
+#   tests/bench/thesis_full.sh [DIR] [--threads N] [--set K=V ...]
+#   tests/bench/thesis_full.sh DIR --summary
+#
+# DIR (default ~/thesis-run) holds the daemon's database, its checkpoint, a copy of the
+# binaries it started with (so a rebuild of build/ cannot change a run half way) and
+# progress.log: a line a minute with the unix time, the job's state, simulated time and
+# particles, the daemon's CPU seconds and the load. The daemon runs under `nice -n 19`, so
+# other work on the machine goes first; the summary states the wall time of each daemon,
+# the CPU time (half of it: what two busy threads would have needed on an otherwise idle
+# machine) and, once done, the run's own clock, which a resume continues from the
+# checkpoint's (the minutes lost after the last checkpoint are not counted twice). Port: $SNOWPILE_THESIS_PORT (default 50071), loopback only.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/../.." && pwd)
+dir=${1:-$HOME/thesis-run}
+[ $# -gt 0 ] && shift
+threads=2
+summary=0
+sets=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --threads) threads=$2; shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
+    --summary) summary=1; shift ;;
+    *) echo "thesis_full.sh: unknown argument '$1' (see the comment at the top)" >&2; exit 2 ;;
+  esac
+done
+port=${SNOWPILE_THESIS_PORT:-50071}
+server=127.0.0.1:$port
+mkdir -p "$dir/bin"
+cd "$dir"
+
+summarize() {
+  python3 - progress.log <<'EOF'
+import sys
+# daemon pid -> [wall seconds logged, last unix time, last CPU seconds, last simulated s, gaps,
+#                other work's CPU seconds, last busy seconds]
+segments = {}
+order = []
+for line in open(sys.argv[1]):
+    f = line.split()
+    fields = dict(x.split("=", 1) for x in f if "=" in x)
+    pid, cpu = fields.get("pid", ""), fields.get("cpu", "NA")
+    if not pid or cpu == "NA" or len(f) < 3 or f[2] == "None":
+        continue
+    t, sim = float(f[0]), float(f[2])
+    busy = float(fields["busy"]) if "busy" in fields else None
+    if pid not in segments:
+        segments[pid] = [0.0, t, float(cpu), sim, 0, 0.0, busy]
+        order.append(pid)
+    s = segments[pid]
+    # A line more than two minutes after the last: the machine was paused or the
+    # logger stopped; that stretch is not counted as the run's.
+    if t - s[1] <= 120:
+        s[0] += t - s[1]
+        if busy is not None and s[6] is not None:
+            s[5] += max(0.0, (busy - s[6]) - (float(cpu) - s[2]))
+    else:
+        s[4] += 1
+    s[1], s[2], s[3], s[6] = t, float(cpu), sim, busy
+wall = sum(s[0] for s in segments.values())
+cpu = sum(s[2] for s in segments.values())
+other = sum(s[5] for s in segments.values())
+for pid in order:
+    s = segments[pid]
+    gaps = f", {s[4]} gaps over two minutes left out" if s[4] else ""
+    print(f"daemon {pid}: {s[0] / 3600:.2f} h of wall time to {s[3]:.4f} s simulated, {s[2] / 3600:.2f} CPU h{gaps}")
+print(f"all: {wall / 3600:.2f} h of wall time (logged a minute apart: each daemon adds up to a minute), "
+      f"{cpu / 3600:.2f} CPU h; half the CPU time: {cpu / 7200:.2f} h")
+# Each second another process held a core, one of the run's two threads waited (the
+# other spins at the next barrier), so the run alone would have taken about that much less.
+print(f"other work on the machine meanwhile: {other / 3600:.2f} CPU h; "
+      f"the run alone: about {(wall - other) / 3600:.2f}-{wall / 3600:.2f} h")
+EOF
+  [ -s result.json ] || return 0
+  python3 - result.json <<'EOF'
+import json, sys
+r = json.load(open(sys.argv[1]))
+s, p = r["stats"], r["repose"]
+print(f"result: {s['wall_time_s'] / 3600:.2f} h on the run's own clock (summed over resumes), "
+      f"{int(s['steps']):,} steps to {s['simulated_time_s']:.3f} s, {p['pile_particle_count']} grains on the "
+      f"platform at {p['angle_of_repose_deg']:.1f} ± {p['angle_of_repose_std_deg']:.1f}°, {p['stop_reason']}")
+EOF
+}
+if [ "$summary" = 1 ]; then summarize; exit 0; fi
+
+daemon_pid() { pgrep -f "snowpiled --listen $server" | head -1 || true; }
+if [ ! -x bin/snowpiled ]; then
+  cp "$here/build/server/app/snowpiled" "$here/build/client/snowpile" bin/
+  git -C "$here" rev-parse HEAD > bin/REVISION
+fi
+if [ -z "$(daemon_pid)" ]; then
+  setsid nohup nice -n 19 bin/snowpiled --listen "$server" --db "$dir/snowpile.db" >> daemon.out 2>&1 < /dev/null &
+  for _ in $(seq 50); do
+    bin/snowpile jobs --server "$server" > /dev/null 2>&1 && break
+    sleep 0.2
+  done
+fi
+if [ ! -s job.id ]; then
+  bin/snowpile submit --preset thesis --set "repose.numerics.threads=$threads" ${sets[@]+"${sets[@]}"} \
+    --server "$server" | awk '{print $NF}' > job.id
+fi
+job=$(cat job.id)
+tck=$(getconf CLK_TCK)
+while true; do
+  pid=$(daemon_pid)
+  cpu=NA
+  [ -n "$pid" ] && cpu=$(awk -v t="$tck" '{print ($14 + $15) / t}' "/proc/$pid/stat")
+  state=$(bin/snowpile status "$job" --server "$server" --json 2>/dev/null | python3 -c "
+import json, sys
+d = json.load(sys.stdin)
+p = d.get('progress', {})
+print(d['state'], p.get('simulated_time_s'), p.get('particles'))" 2>/dev/null || echo "UNREACHABLE None None")
+  # The machine's busy CPU seconds so far (/proc/stat: all but idle and iowait),
+  # so the summary can tell what other work took while the run went on.
+  busy=$(awk -v t="$tck" '/^cpu /{print ($2 + $3 + $4 + $7 + $8 + $9) / t}' /proc/stat)
+  echo "$(date +%s) $state cpu=$cpu busy=$busy pid=$pid load=$(cut -d' ' -f1 /proc/loadavg)" >> progress.log
+  case "$state" in
+    SUCCEEDED*)
+      bin/snowpile result "$job" --server "$server" > result.json
+      summarize
+      exit 0 ;;
+    FAILED* | CANCELLED*) echo "thesis_full.sh: job $job ended $state" >&2; exit 4 ;;
+    UNREACHABLE*) [ -z "$pid" ] && { echo "thesis_full.sh: the daemon is gone; run this again to resume" >&2; exit 3; } ;;
+  esac
+  sleep 60
+done
