@@ -74,7 +74,7 @@ print(f"all: {wall / 3600:.2f} h of wall time (logged a minute apart: each daemo
 # Each second another process held a core, one of the run's two threads waited (the
 # other spins at the next barrier), so the run alone would have taken about that much less.
 print(f"other work on the machine meanwhile: {other / 3600:.2f} CPU h; "
-      f"the run alone: about {(wall - other) / 3600:.2f}-{wall / 3600:.2f} h")
+      f"the run alone: between {max(wall - other, 0.0) / 3600:.2f} and {wall / 3600:.2f} h")
 EOF
   [ -s result.json ] || return 0
   python3 - result.json <<'EOF'
