@@ -30,18 +30,37 @@ constexpr double kScale = 1e-3;  // E/1000 with eq. 3.4, as the quick preset
 // `count` things over the benchmark's time, as a rate.
 benchmark::Counter per_second(double count) { return benchmark::Counter(count, benchmark::Counter::kIsRate); }
 
-// A scene of kRadiusM ice grains at E/1000 with eq. 3.4's adhesion, 0.2 of the
-// Rayleigh step, on config `c`'s other settings.
-Simulation ice_scene(SimulationConfig c) {
-  const MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
-  c.time_step_s = 0.2 * rayleigh_time_step_s(kRadiusM, ice.density_kg_m3, ice.youngs_modulus_pa, ice.poisson_ratio);
-  InteractionTable table({ice});
+const MaterialProps kIce{"ice", 9.7e9 * kScale, 0.31, 920.0};
+
+// Ice on ice at E/1000 with eq. 3.4's adhesion.
+InteractionTable ice_table() {
+  InteractionTable table({kIce});
   table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 1.0});
-  return Simulation(c, table);
+  return table;
+}
+
+// A scene of kRadiusM ice grains (ice_table), 0.2 of the Rayleigh step, on config
+// `c`'s other settings.
+Simulation ice_scene(SimulationConfig c) {
+  c.time_step_s =
+      0.2 * rayleigh_time_step_s(kRadiusM, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
+  return Simulation(c, ice_table());
+}
+
+// The overlap at which a JKR contact of effective radius r_eff_m carries no force:
+// eq. 2.15 vanishes at a^3 = 9/4 a0^3, and eq. 2.16 gives its overlap.
+double jkr_rest_overlap_m(double r_eff_m) {
+  const contact::PairParams pair = ice_table().pair(0, 0);
+  const contact::JkrAdhesion::Params p{pair.e_eff_pa, r_eff_m, pair.work_of_adhesion_j_m2};
+  return contact::JkrAdhesion::overlap_m(p, std::cbrt(2.25) * contact::JkrAdhesion::zero_overlap_radius_m(p));
 }
 
 // A settled bed: spheres on a face-centred cubic lattice, each touching its
-// twelve neighbours, in a box under gravity and JKR adhesion (which holds it).
+// twelve neighbours at the overlap where JKR carries no force (the bottom layer
+// the floor likewise), in a box under gravity. At a spacing of exactly two radii
+// round-off decided which neighbours touched: 5.6, 5.5 and 4.8 contacts a
+// particle after the first step at 10^3, 10^4 and 10^5, and adhesion then drew
+// the bed together while it was timed (docs/performance.md, nineteenth round).
 // `shuffled`: created in random order, as a poured pile's grains are (each lands
 // far in memory from its neighbours), instead of the lattice's own order;
 // `reorder_interval_builds` as SimulationConfig's (0: bodies stay in that order).
@@ -53,10 +72,11 @@ Simulation settled_bed(size_t count, int threads, bool shuffled = false, uint32_
   c.reorder_interval_builds = reorder_interval_builds;
   Simulation sim = ice_scene(c);
   // A square base about as wide as the bed is deep.
-  const double a = 2.0 * kRadiusM * std::sqrt(2.0);  // FCC cube side for touching spheres
+  const double spacing_m = 2.0 * kRadiusM - jkr_rest_overlap_m(contact::effective_radius(kRadiusM, kRadiusM));
+  const double a = spacing_m * std::sqrt(2.0);  // FCC cube side for neighbours spacing_m apart
   const int cells = static_cast<int>(std::ceil(std::cbrt(count / 4.0)));
   const double half = 0.5 * cells * a + kRadiusM;
-  sim.add_wall(Wall{PlaneWall{Vec3(0, 0, -kRadiusM), Vec3::UnitZ()}, 0});
+  sim.add_wall(Wall{PlaneWall{Vec3(0, 0, -(kRadiusM - jkr_rest_overlap_m(kRadiusM))), Vec3::UnitZ()}, 0});
   sim.add_wall(Wall{PlaneWall{Vec3(-half, 0, 0), Vec3::UnitX()}, 0});
   sim.add_wall(Wall{PlaneWall{Vec3(half, 0, 0), -Vec3::UnitX()}, 0});
   sim.add_wall(Wall{PlaneWall{Vec3(0, -half, 0), Vec3::UnitY()}, 0});
@@ -89,9 +109,9 @@ void BM_SettledBed(benchmark::State& state) {
   const double contacts_per_particle = 2.0 * sim.stats().active_contacts / static_cast<double>(count);
   state.counters["particle_steps_per_s"] = per_second(particle_steps);
   state.counters["contacts_per_particle"] = contacts_per_particle;
-  // The beds differ in contacts a particle (9.4, 10.8 and 8.2 at 10^3, 10^4 and
-  // 10^5): a contact costs most of a step, so this rate shows what the size alone
-  // does (the last step's contacts, a bed at rest keeping about the same).
+  // The beds differ in contacts a particle (a small bed has more of its grains on
+  // its faces): a contact costs most of a step, so this rate shows what the size
+  // alone does (the last step's contacts; a bed at rest keeps them).
   state.counters["contact_steps_per_s"] = per_second(0.5 * contacts_per_particle * particle_steps);
 }
 BENCHMARK(BM_SettledBed)
@@ -215,7 +235,7 @@ void BM_ContactLaw(benchmark::State& state) {
   constexpr size_t kContacts = 4096;
   constexpr double kGrainRadiusM = 200e-6;
   constexpr int kPeriodSteps = 400;
-  const MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
+  const MaterialProps& ice = kIce;
   InteractionTable table({ice});
   table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 0.6});
   const contact::PairParams& pair = table.pair(0, 0);
