@@ -9,11 +9,13 @@
 # DIR (default ~/thesis-run) holds the daemon's database, its checkpoint, a copy of the
 # binaries it started with (so a rebuild of build/ cannot change a run half way) and
 # progress.log: a line a minute with the unix time, the job's state, simulated time and
-# particles, the daemon's CPU seconds and the load. The daemon runs under `nice -n 19`, so
-# other work on the machine goes first; the summary states the wall time of each daemon,
-# the CPU time (half of it: what two busy threads would have needed on an otherwise idle
-# machine) and, once done, the run's own clock, which a resume continues from the
-# checkpoint's (the minutes lost after the last checkpoint are not counted twice). Port: $SNOWPILE_THESIS_PORT (default 50071), loopback only.
+# particles, the daemon's CPU seconds, the machine's busy CPU seconds and the load.
+# The daemon runs under `nice -n 19` (its autogroup too), so other work on the machine
+# goes first. The summary states the wall time of each daemon, the CPU time (half of it:
+# what two busy threads would have needed on an otherwise idle machine), what other work
+# took meanwhile and, once done, the run's own clock, which a resume continues from the
+# checkpoint's (the minutes lost after the last checkpoint are not counted twice).
+# Port: $SNOWPILE_THESIS_PORT (default 50071), loopback only.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 dir=${1:-$HOME/thesis-run}
@@ -99,6 +101,10 @@ if [ -z "$(daemon_pid)" ]; then
     bin/snowpile jobs --server "$server" > /dev/null 2>&1 && break
     sleep 0.2
   done
+  # With the kernel's autogroups a niced process in a session of its own still gets
+  # a fair share against other sessions: lower its session's weight too.
+  autogroup=/proc/$(daemon_pid)/autogroup
+  [ -w "$autogroup" ] && echo 19 > "$autogroup" 2>/dev/null || true
 fi
 if [ ! -s job.id ]; then
   bin/snowpile submit --preset thesis --set "repose.numerics.threads=$threads" ${sets[@]+"${sets[@]}"} \
