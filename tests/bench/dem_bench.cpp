@@ -33,9 +33,9 @@ benchmark::Counter per_second(double count) { return benchmark::Counter(count, b
 const MaterialProps kIce{"ice", 9.7e9 * kScale, 0.31, 920.0};
 
 // Ice on ice at E/1000 with eq. 3.4's adhesion.
-InteractionTable ice_table() {
+InteractionTable ice_table(double restitution = 1.0) {
   InteractionTable table({kIce});
-  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 1.0});
+  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, restitution});
   return table;
 }
 
@@ -47,10 +47,9 @@ Simulation ice_scene(SimulationConfig c) {
   return Simulation(c, ice_table());
 }
 
-// The overlap at which a JKR contact of effective radius r_eff_m carries no force:
-// eq. 2.15 vanishes at a^3 = 9/4 a0^3, and eq. 2.16 gives its overlap.
-double jkr_rest_overlap_m(double r_eff_m) {
-  const contact::PairParams pair = ice_table().pair(0, 0);
+// The overlap at which a JKR contact of `pair` and effective radius r_eff_m carries
+// no force: eq. 2.15 vanishes at a^3 = 9/4 a0^3, and eq. 2.16 gives its overlap.
+double jkr_rest_overlap_m(const contact::PairParams& pair, double r_eff_m) {
   const contact::JkrAdhesion::Params p{pair.e_eff_pa, r_eff_m, pair.work_of_adhesion_j_m2};
   return contact::JkrAdhesion::overlap_m(p, std::cbrt(2.25) * contact::JkrAdhesion::zero_overlap_radius_m(p));
 }
@@ -72,11 +71,13 @@ Simulation settled_bed(size_t count, int threads, bool shuffled = false, uint32_
   c.reorder_interval_builds = reorder_interval_builds;
   Simulation sim = ice_scene(c);
   // A square base about as wide as the bed is deep.
-  const double spacing_m = 2.0 * kRadiusM - jkr_rest_overlap_m(contact::effective_radius(kRadiusM, kRadiusM));
+  const contact::PairParams& ice_on_ice = sim.interactions().pair(0, 0);
+  const double spacing_m =
+      2.0 * kRadiusM - jkr_rest_overlap_m(ice_on_ice, contact::effective_radius(kRadiusM, kRadiusM));
   const double a = spacing_m * std::sqrt(2.0);  // FCC cube side for neighbours spacing_m apart
   const int cells = static_cast<int>(std::ceil(std::cbrt(count / 4.0)));
   const double half = 0.5 * cells * a + kRadiusM;
-  sim.add_wall(Wall{PlaneWall{Vec3(0, 0, -(kRadiusM - jkr_rest_overlap_m(kRadiusM))), Vec3::UnitZ()}, 0});
+  sim.add_wall(Wall{PlaneWall{Vec3(0, 0, -(kRadiusM - jkr_rest_overlap_m(ice_on_ice, kRadiusM))), Vec3::UnitZ()}, 0});
   sim.add_wall(Wall{PlaneWall{Vec3(-half, 0, 0), Vec3::UnitX()}, 0});
   sim.add_wall(Wall{PlaneWall{Vec3(half, 0, 0), -Vec3::UnitX()}, 0});
   sim.add_wall(Wall{PlaneWall{Vec3(0, -half, 0), Vec3::UnitY()}, 0});
@@ -236,8 +237,7 @@ void BM_ContactLaw(benchmark::State& state) {
   constexpr double kGrainRadiusM = 200e-6;
   constexpr int kPeriodSteps = 400;
   const MaterialProps& ice = kIce;
-  InteractionTable table({ice});
-  table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.1, 0.1, 0.6});
+  const InteractionTable table = ice_table(0.6);
   const contact::PairParams& pair = table.pair(0, 0);
   contact::ContactOptions options;
   if (state.range(0) != 0) {

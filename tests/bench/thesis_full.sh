@@ -20,7 +20,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
 dir=${1:-$HOME/thesis-run}
 [ $# -gt 0 ] && shift
-threads=2
+threads=
 summary=0
 sets=()
 while [ $# -gt 0 ]; do
@@ -33,44 +33,49 @@ while [ $# -gt 0 ]; do
 done
 port=${SNOWPILE_THESIS_PORT:-50071}
 server=127.0.0.1:$port
+if [ "$summary" = 1 ] && [ ! -s "$dir/progress.log" ]; then
+  echo "thesis_full.sh: $dir/progress.log: no such log (start a run with: tests/bench/thesis_full.sh $dir)" >&2
+  exit 2
+fi
+if [ -s "$dir/job.id" ] && { [ -n "$threads" ] || [ ${#sets[@]} -gt 0 ]; }; then
+  echo "thesis_full.sh: $dir already holds job $(cat "$dir/job.id"), which resumes as submitted;" \
+    "--threads and --set apply to a new DIR" >&2
+  exit 2
+fi
 mkdir -p "$dir/bin"
 cd "$dir"
 
 summarize() {
   python3 - progress.log <<'EOF'
 import sys
-# daemon pid -> [wall seconds logged, last unix time, last CPU seconds, last simulated s, gaps,
-#                other work's CPU seconds, last busy seconds]
+# One segment per daemon (a restart is a new pid).
 segments = {}
-order = []
 for line in open(sys.argv[1]):
     f = line.split()
     fields = dict(x.split("=", 1) for x in f if "=" in x)
     pid, cpu = fields.get("pid", ""), fields.get("cpu", "NA")
     if not pid or cpu == "NA" or len(f) < 3 or f[2] == "None":
         continue
-    t, sim = float(f[0]), float(f[2])
+    t, sim, cpu = float(f[0]), float(f[2]), float(cpu)
     busy = float(fields["busy"]) if "busy" in fields else None
-    if pid not in segments:
-        segments[pid] = [0.0, t, float(cpu), sim, 0, 0.0, busy]
-        order.append(pid)
-    s = segments[pid]
+    s = segments.setdefault(pid, {"wall": 0.0, "t": t, "cpu": cpu, "sim": sim, "gaps": 0, "other": 0.0,
+                                  "busy": busy})
     # A line more than two minutes after the last: the machine was paused or the
     # logger stopped; that stretch is not counted as the run's.
-    if t - s[1] <= 120:
-        s[0] += t - s[1]
-        if busy is not None and s[6] is not None:
-            s[5] += max(0.0, (busy - s[6]) - (float(cpu) - s[2]))
+    if t - s["t"] <= 120:
+        s["wall"] += t - s["t"]
+        if busy is not None and s["busy"] is not None:
+            s["other"] += max(0.0, (busy - s["busy"]) - (cpu - s["cpu"]))
     else:
-        s[4] += 1
-    s[1], s[2], s[3], s[6] = t, float(cpu), sim, busy
-wall = sum(s[0] for s in segments.values())
-cpu = sum(s[2] for s in segments.values())
-other = sum(s[5] for s in segments.values())
-for pid in order:
-    s = segments[pid]
-    gaps = f", {s[4]} gaps over two minutes left out" if s[4] else ""
-    print(f"daemon {pid}: {s[0] / 3600:.2f} h of wall time to {s[3]:.4f} s simulated, {s[2] / 3600:.2f} CPU h{gaps}")
+        s["gaps"] += 1
+    s.update(t=t, cpu=cpu, sim=sim, busy=busy)
+wall = sum(s["wall"] for s in segments.values())
+cpu = sum(s["cpu"] for s in segments.values())
+other = sum(s["other"] for s in segments.values())
+for pid, s in segments.items():
+    gaps = f", {s['gaps']} gaps over two minutes left out" if s["gaps"] else ""
+    print(f"daemon {pid}: {s['wall'] / 3600:.2f} h of wall time to {s['sim']:.4f} s simulated, "
+          f"{s['cpu'] / 3600:.2f} CPU h{gaps}")
 print(f"all: {wall / 3600:.2f} h of wall time (logged a minute apart: each daemon adds up to a minute), "
       f"{cpu / 3600:.2f} CPU h; half the CPU time: {cpu / 7200:.2f} h")
 # Each second another process held a core, one of the run's two threads waited (the
@@ -107,7 +112,7 @@ if [ -z "$(daemon_pid)" ]; then
   [ -w "$autogroup" ] && echo 19 > "$autogroup" 2>/dev/null || true
 fi
 if [ ! -s job.id ]; then
-  bin/snowpile submit --preset thesis --set "repose.numerics.threads=$threads" ${sets[@]+"${sets[@]}"} \
+  bin/snowpile submit --preset thesis --set "repose.numerics.threads=${threads:-2}" ${sets[@]+"${sets[@]}"} \
     --server "$server" | awk '{print $NF}' > job.id
 fi
 job=$(cat job.id)
@@ -131,7 +136,11 @@ print(d['state'], p.get('simulated_time_s'), p.get('particles'))" 2>/dev/null ||
       summarize
       exit 0 ;;
     FAILED* | CANCELLED*) echo "thesis_full.sh: job $job ended $state" >&2; exit 4 ;;
-    UNREACHABLE*) [ -z "$pid" ] && { echo "thesis_full.sh: the daemon is gone; run this again to resume" >&2; exit 3; } ;;
+    UNREACHABLE*)
+      if [ -z "$pid" ]; then
+        echo "thesis_full.sh: the daemon is gone; run this again to resume" >&2
+        exit 3
+      fi ;;
   esac
   sleep 60
 done
