@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 
@@ -34,6 +35,24 @@ class StopAt : public dem::ProgressObserver {
  private:
   double time_s_;
   std::atomic<bool>& cancel_;
+};
+
+// Keeps the first progress report and how long after `start` it came.
+class FirstReport : public dem::ProgressObserver {
+ public:
+  explicit FirstReport(std::chrono::steady_clock::time_point start) : start_(start) {}
+  void on_progress(const dem::Progress& p) override {
+    if (seen) return;
+    seen = true;
+    report = p;
+    since_start_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  bool seen = false;
+  dem::Progress report;
+  double since_start_s = 0.0;
+
+ private:
+  std::chrono::steady_clock::time_point start_;
 };
 
 struct TempDir {
@@ -67,7 +86,19 @@ TEST(Checkpoint, APourStoppedHalfwayResumesToTheUninterruptedResult) {
   resume.checkpoint_path = control.checkpoint_path;
   resume.checkpoint_key = control.checkpoint_key;
   resume.checkpoint_interval_s = 1e9;
+  resume.report_interval_s = 0.0;
+  FirstReport first(std::chrono::steady_clock::now());
+  resume.observer = &first;
   const auto resumed = jobs::run_job(spec, resume);
+  // The resumed run's rate counts its own steps only. Counting the checkpoint's
+  // too (half the pour's, against 256 at the first report), total steps over the
+  // rate came out at most this call's wall time; counted right, they take many
+  // times longer at that rate than the resumed run has taken.
+  ASSERT_TRUE(first.seen);
+  ASSERT_GT(first.report.steps_per_s, 0.0);
+  EXPECT_GT(static_cast<double>(first.report.steps) / first.report.steps_per_s, 2.0 * first.since_start_s)
+      << first.report.steps << " steps at " << first.report.steps_per_s << " steps/s, " << first.since_start_s
+      << " s after the resumed run was called";
   EXPECT_GE(resumed.stats().resumed_from_s(), 0.09);
   EXPECT_LT(resumed.stats().resumed_from_s(), 0.2);
   EXPECT_EQ(reference.stats().resumed_from_s(), -1.0);

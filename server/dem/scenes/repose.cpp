@@ -142,6 +142,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       r.get(earlier_wall_time_s);
       if (!r.at_end()) throw CheckpointError("checkpoint is corrupt: bytes left over");
       out.resumed_from_s = sim.time_s();
+      loop.resumed();
     }
   }
   auto last_checkpoint = std::chrono::steady_clock::now();

@@ -11,7 +11,22 @@ namespace snowpile::dem {
 class StepLoop {
  public:
   StepLoop(const Simulation& sim, const RunControl& control, double end_time_s)
-      : sim_(sim), control_(control), end_time_s_(end_time_s), start_(Clock::now()), last_(start_) {}
+      : sim_(sim),
+        control_(control),
+        end_time_s_(end_time_s),
+        start_(Clock::now()),
+        last_(start_),
+        rate_start_(start_),
+        rate_start_steps_(sim.stats().steps) {}
+
+  /// Call once the scene has loaded a checkpoint: the steps it holds were not run
+  /// by this process, so the reported rate counts from here (with them, a resumed
+  /// run reported total steps over this process's time, several times its speed,
+  /// and the client's ETA shrank to match).
+  void resumed() {
+    rate_start_ = Clock::now();
+    rate_start_steps_ = sim_.stats().steps;
+  }
 
   /// Call after every step. Throws Cancelled when the token is set.
   void after_step(double fraction, double pile_mass_kg = 0.0) {
@@ -26,14 +41,14 @@ class StepLoop {
 
   void report(double fraction, double pile_mass_kg = 0.0) {
     if (!control_.observer) return;
-    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const double rate_elapsed_s = std::chrono::duration<double>(Clock::now() - rate_start_).count();
     Progress p;
     p.simulated_time_s = sim_.time_s();
     p.end_time_s = end_time_s_;
     p.steps = sim_.stats().steps;
     p.particles = static_cast<uint32_t>(sim_.bodies().size());
     p.pile_mass_kg = pile_mass_kg;
-    p.steps_per_s = elapsed > 0.0 ? static_cast<double>(p.steps) / elapsed : 0.0;
+    p.steps_per_s = rate_elapsed_s > 0.0 ? static_cast<double>(p.steps - rate_start_steps_) / rate_elapsed_s : 0.0;
     p.fraction = fraction;
     control_.observer->on_progress(p);
   }
@@ -46,6 +61,8 @@ class StepLoop {
   const RunControl& control_;
   double end_time_s_;
   Clock::time_point start_, last_;
+  Clock::time_point rate_start_;  // steps_per_s counts the steps since then
+  uint64_t rate_start_steps_;
   unsigned count_ = 0;
 };
 
