@@ -42,6 +42,16 @@ def job_progress(cli, job):
     return d["state"], d.get("progress", {}).get("simulated_time_s", 0.0), d.get("progress", {}).get("steps_per_s")
 
 
+def progress_now(cli, job):
+    """job_progress of a daemon that is up, asked again if one call fails."""
+    for _ in range(10):
+        p = job_progress(cli, job)
+        if p:
+            return p
+        time.sleep(0.5)
+    raise RuntimeError(f"the daemon on {SERVER} stopped answering")
+
+
 def copy_state(run_dir, job, work):
     # The database through SQLite's backup (it may be open in a daemon), the
     # checkpoint as a file (written whole and renamed into place).
@@ -76,9 +86,9 @@ def run_one(run_dir, job, bin_dir, seconds):
                 time.sleep(1)
             else:
                 raise RuntimeError(f"{bin_dir}: the job did not resume within 300 s (see {work}/daemon.out)")
-            t0, (_, sim0, _) = time.time(), job_progress(cli, job)
+            t0, (_, sim0, _) = time.time(), progress_now(cli, job)
             time.sleep(seconds)
-            t1, (_, sim1, rate) = time.time(), job_progress(cli, job)
+            t1, (_, sim1, rate) = time.time(), progress_now(cli, job)
         finally:
             daemon.send_signal(signal.SIGKILL)
             daemon.wait()
@@ -92,7 +102,10 @@ def main():
     ap.add_argument("--seconds", type=float, default=120.0, help="wall seconds each build runs (default 120)")
     ap.add_argument("--rounds", type=int, default=2, help="rounds of A B ... B A (default 2)")
     args = ap.parse_args()
-    job = open(os.path.join(args.run_dir, "job.id")).read().strip()
+    job_file = os.path.join(args.run_dir, "job.id")
+    if not os.path.exists(job_file):
+        sys.exit(f"thesis_resume_ab.py: {job_file}: no such file (RUN_DIR is a folder of tests/bench/thesis_full.sh)")
+    job = open(job_file).read().strip()
     if not os.path.exists(os.path.join(args.run_dir, "output", job, "checkpoint.bin")):
         sys.exit(f"thesis_resume_ab.py: {args.run_dir} holds no checkpoint of job {job}")
     for b in args.bin_dirs:
