@@ -95,6 +95,12 @@ def run_one(run_dir, job, bin_dir, seconds):
     return sim0, (sim1 - sim0) / (t1 - t0), rate
 
 
+def refuse(reason):
+    """Bad input: the reason on stderr, exit status 2 (as the CLI's)."""
+    print(f"thesis_resume_ab.py: {reason}", file=sys.stderr)
+    sys.exit(2)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run_dir")
@@ -104,14 +110,14 @@ def main():
     args = ap.parse_args()
     job_file = os.path.join(args.run_dir, "job.id")
     if not os.path.exists(job_file):
-        sys.exit(f"thesis_resume_ab.py: {job_file}: no such file (RUN_DIR is a folder of tests/bench/thesis_full.sh)")
+        refuse(f"{job_file}: no such file (RUN_DIR is a folder of tests/bench/thesis_full.sh)")
     job = open(job_file).read().strip()
     if not os.path.exists(os.path.join(args.run_dir, "output", job, "checkpoint.bin")):
-        sys.exit(f"thesis_resume_ab.py: {args.run_dir} holds no checkpoint of job {job}")
+        refuse(f"{args.run_dir} holds no checkpoint of job {job}")
     for b in args.bin_dirs:
         for exe in ("snowpiled", "snowpile"):
             if not os.access(os.path.join(b, exe), os.X_OK):
-                sys.exit(f"thesis_resume_ab.py: {b}/{exe}: not an executable")
+                refuse(f"{b}/{exe}: not an executable")
     rates = {b: [] for b in args.bin_dirs}
     order = args.bin_dirs + args.bin_dirs[::-1]
     for r in range(args.rounds):
