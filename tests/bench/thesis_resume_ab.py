@@ -30,7 +30,7 @@ SERVER = f"127.0.0.1:{PORT}"
 
 
 def job_progress(cli, job):
-    """(state, simulated time) of the job, or None while the daemon is not up."""
+    """(state, simulated time, reported steps/s) of the job, or None while the daemon is not up."""
     try:
         out = subprocess.run([cli, "status", job, "--server", SERVER, "--json"], capture_output=True, text=True,
                              timeout=30)
@@ -85,13 +85,16 @@ def run_one(run_dir, job, bin_dir, seconds):
                         break
                 time.sleep(1)
             else:
-                raise RuntimeError(f"{bin_dir}: the job did not resume within 300 s (see {work}/daemon.out)")
+                log.flush()
+                tail = open(os.path.join(work, "daemon.out")).read()[-2000:]
+                raise RuntimeError(f"{bin_dir}: the job did not resume within 300 s; the daemon said:\n{tail}")
             t0, (_, sim0, _) = time.time(), progress_now(cli, job)
             time.sleep(seconds)
             t1, (_, sim1, rate) = time.time(), progress_now(cli, job)
         finally:
             daemon.send_signal(signal.SIGKILL)
             daemon.wait()
+            log.close()
     return sim0, (sim1 - sim0) / (t1 - t0), rate
 
 
