@@ -90,12 +90,17 @@ def run_one(run_dir, job, bin_dir, seconds):
                 raise RuntimeError(f"{bin_dir}: the job did not resume within 300 s; the daemon said:\n{tail}")
             t0, (_, sim0, _) = time.time(), progress_now(cli, job)
             time.sleep(seconds)
-            t1, (_, sim1, rate) = time.time(), progress_now(cli, job)
+            t1, (_, sim1, reported_steps_per_s) = time.time(), progress_now(cli, job)
         finally:
             daemon.send_signal(signal.SIGKILL)
             daemon.wait()
             log.close()
-    return sim0, (sim1 - sim0) / (t1 - t0), rate
+    return sim0, (sim1 - sim0) / (t1 - t0), reported_steps_per_s
+
+
+def ms_a_minute(simulated_s_a_wall_s):
+    """Simulated milliseconds a wall minute, the unit every line prints."""
+    return simulated_s_a_wall_s * 60e3
 
 
 def refuse(reason):
@@ -127,13 +132,13 @@ def main():
         for b in order:
             sim0, rate, steps_per_s = run_one(args.run_dir, job, b, args.seconds)
             rates[b].append(rate)
-            print(f"round {r + 1}: {b}: from {sim0:.4f} s, {rate * 60e3:.3f} simulated ms a wall minute"
+            print(f"round {r + 1}: {b}: from {sim0:.4f} s, {ms_a_minute(rate):.3f} simulated ms a wall minute"
                   f" ({steps_per_s:.0f} steps/s as reported)", flush=True)
     base = statistics.median(rates[args.bin_dirs[0]])
     for b, rs in rates.items():
         m = statistics.median(rs)
-        print(f"{b}: median {m * 60e3:.3f} simulated ms a wall minute over {len(rs)} runs "
-              f"({min(rs) * 60e3:.3f}-{max(rs) * 60e3:.3f}), {m / base:.3f}x the first")
+        print(f"{b}: median {ms_a_minute(m):.3f} simulated ms a wall minute over {len(rs)} runs "
+              f"({ms_a_minute(min(rs)):.3f}-{ms_a_minute(max(rs)):.3f}), {m / base:.3f}x the first")
 
 
 if __name__ == "__main__":
