@@ -284,12 +284,19 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
   });
 }
 
-std::vector<ProgressRecord> JobStore::progress_history(int64_t id) {
+std::vector<ProgressRecord> JobStore::progress_history(int64_t id, int64_t max_samples) {
+  if (max_samples < 2) throw StoreError("progress_history: max_samples must be at least 2");
   std::lock_guard lock(mutex_);
+  // All N rows when N <= max. Else row n is kept when n is a multiple of
+  // k = ceil(N / (max - 1)) (at most max - 1 rows) or is the latest: at most max,
+  // evenly spread.
   auto s = db_.prepare(
-      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at FROM progress_history "
-      "WHERE job_id = ?1 ORDER BY id");
+      "WITH h AS (SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, "
+      "ROW_NUMBER() OVER (ORDER BY id) - 1 AS n, COUNT(*) OVER () AS total FROM progress_history WHERE job_id = ?1) "
+      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at FROM h "
+      "WHERE total <= ?2 OR n % ((total + ?2 - 2) / (?2 - 1)) = 0 OR n = total - 1 ORDER BY n");
   s.bind(1, id);
+  s.bind(2, max_samples);
   std::vector<ProgressRecord> history;
   while (s.step()) history.push_back(read_progress(s));
   return history;

@@ -76,8 +76,11 @@ class JobStore {
   std::optional<ResultRecord> result(int64_t id);
   void save_progress(int64_t id, const ProgressRecord& progress);
   std::optional<ProgressRecord> progress(int64_t id);
-  /// Every sample save_progress stored for the job, oldest first.
-  std::vector<ProgressRecord> progress_history(int64_t id);
+  /// The samples save_progress stored for the job, oldest first, thinned to at most
+  /// max_samples: every k-th from the first, and the latest always. A run logs about
+  /// one a second, so a whole thesis pour holds tens of thousands.
+  std::vector<ProgressRecord> progress_history(int64_t id, int64_t max_samples = kHistorySamples);
+  static constexpr int64_t kHistorySamples = 1000;
   void append_log(int64_t id, const std::string& level, const std::string& message);
   std::vector<std::string> log(int64_t id);
   /// A succeeded job with this canonical spec hash and core version, if any.

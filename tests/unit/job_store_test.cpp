@@ -74,6 +74,28 @@ TEST_F(TempDb, LifecycleStampsTimesAndKeepsResultsProgressAndLog) {
   EXPECT_FALSE(store.find_succeeded("h", "0.2.0").has_value());
 }
 
+TEST_F(TempDb, ALongRunsHistoryIsThinnedEvenlyKeepingTheFirstAndLatestSample) {
+  JobStore store(path());
+  const int64_t id = store.insert_job(job("repose", "h"));
+  const auto sample = [](int i) { return ProgressRecord{1e-3 * i, 0.0, 0.0, 0.0, i, 0.0}; };
+  for (int i = 0; i < 10; ++i) store.save_progress(id, sample(i));
+  EXPECT_EQ(store.progress_history(id, 10).size(), 10u);  // no more than asked: all of them
+  const auto nine = store.progress_history(id, 9);        // k = ceil(10 / 8) = 2: 0, 2, 4, 6, 8 and the latest
+  ASSERT_EQ(nine.size(), 6u);
+  for (size_t j = 0; j < 5; ++j) EXPECT_EQ(nine[j].particles, static_cast<int64_t>(2 * j));
+  EXPECT_EQ(nine.back().particles, 9);
+  for (int i = 10; i < 251; ++i) store.save_progress(id, sample(i));
+  const auto history = store.progress_history(id, 100);  // 251 stored, k = ceil(251 / 99) = 3
+  ASSERT_EQ(history.size(), 85u);                        // 0, 3, ..., 249 and 250
+  EXPECT_EQ(history.front().particles, 0);
+  EXPECT_EQ(history[1].particles, 3);
+  EXPECT_EQ(history[83].particles, 249);
+  EXPECT_EQ(history.back().particles, 250);
+  EXPECT_DOUBLE_EQ(history.back().simulated_time_s, 0.25);
+  EXPECT_EQ(store.progress_history(id).size(), 251u);  // under the default 1,000: all
+  EXPECT_THROW(store.progress_history(id, 1), snowpile::store::StoreError);
+}
+
 TEST_F(TempDb, AVersionOneDatabaseIsMigratedKeepingItsJobs) {
   int64_t id = 0;
   {
