@@ -50,10 +50,12 @@ constexpr uint64_t kFrequentRebuildSteps = 40;
 constexpr uint64_t kRareRebuildSteps = 400;
 
 // A sphere's reach in the neighbor list: how far it goes in this many steps at its
-// speed at a build, and at least this many of the smallest radius (half the
-// narrowest skin).
+// speed at a build, and at least a floor: what a grain set moving at the scene's
+// disturbance speed covers in as many steps, between these many of the smallest
+// radius (the upper one is half the narrowest skin).
 constexpr double kReachSteps = 200;
-constexpr double kReachFloorRadii = 0.1;
+constexpr double kReachFloorMinRadii = 1.0 / 160.0;
+constexpr double kReachFloorMaxRadii = 0.1;
 
 // Up to this many spheres added since the last build are listed against every
 // sphere (VerletList::append, O(N) each) instead of by a rebuild.
@@ -566,12 +568,20 @@ void Simulation::describe_spheres_to_list(size_t first) {
   reach_m_.resize(ns - first);
   // Each sphere's reach: the distance it covers in kReachSteps at its present
   // speed (a clump's sphere adds its spin about the centre) and under gravity, at
-  // least kReachFloorRadii of the smallest radius. Grains at rest in a pile then
-  // list only the grains within a fifth of a radius, while the falling ones keep
-  // the whole skin (docs/performance.md, eighth profile round).
+  // least the floor. Grains at rest in a pile then list only the grains within
+  // twice the floor, while the falling ones keep the whole skin (docs/performance.md,
+  // eighth profile round). A floor of a tenth of a radius suits steps of E/1000; at
+  // full stiffness the steps are 30 times shorter, the list is rebuilt every
+  // kReachSteps or so for the falling grains anyway, and a late thesis pile then
+  // listed 49,000 pairs for 30,500 contacts (twenty-first round), so the floor
+  // follows the step through the disturbance speed.
   const double horizon_s = kReachSteps * config_.time_step_s;
   const double fall_m = 0.5 * config_.gravity_m_s2.norm() * horizon_s * horizon_s;
-  const double floor_m = kReachFloorRadii * smallest_radius_m();
+  const double r_min = smallest_radius_m();
+  const double floor_m = config_.disturbance_speed_m_s > 0.0
+                             ? std::clamp(config_.disturbance_speed_m_s * horizon_s, kReachFloorMinRadii * r_min,
+                                          kReachFloorMaxRadii * r_min)
+                             : kReachFloorMaxRadii * r_min;
   for (size_t i = first; i < ns; ++i) {
     const uint32_t b = spheres_.body[i];
     // Spheres of driven bodies at rest never move: a pair of two of them (the

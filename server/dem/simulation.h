@@ -53,6 +53,12 @@ struct SimulationConfig {
   /// vectorise, with the same bits (docs/performance.md, sixteenth round).
   /// false: the per-body code everywhere, which tests compare them with.
   bool lane_passes = true;
+  /// The speed a grain at rest may be set moving at by the scene's impacts
+  /// (repose: a quarter of the free fall from the hopper). A sphere at rest at a
+  /// neighbor-list build is listed for the distance such a grain covers in the
+  /// list's reach horizon, within 1/160 and 1/10 of the smallest radius
+  /// (docs/performance.md, twenty-first round). 0: 1/10 of the smallest radius.
+  double disturbance_speed_m_s = 0.0;
 };
 
 enum class FaultKind { kNonFinite, kExcessiveOverlap, kEnergyGrowth };
@@ -136,6 +142,8 @@ class Simulation {
   /// Wake speed: a frozen body wakes when a contact partner moves faster than this.
   void set_wake_speed(double speed_m_s) { wake_speed_m_s_ = speed_m_s; }
   size_t frozen_count() const;
+  /// Pairs in the neighbor list (touching or not) since its last build or append.
+  size_t listed_pairs() const { return neighbors_.pair_count(); }
 
   /// Per body: 1 when a chain of active contacts links it to one of `walls`
   /// (a grain resting on the platform, or on grains that do), or to a kinematic body.

@@ -718,6 +718,10 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
   c.sim = base_sim_config(t.contact(), t.numerics(), plan.time_step_s);
   c.sim.reorder_interval_builds = t.numerics().reorder_interval_builds();
   c.sim.drag_enabled = t.drag();
+  // A grain in the pile struck by a falling one: a quarter of the fall speed, which
+  // puts the full-stiffness thesis pile's reach floor at 1/77 of a radius, between
+  // the 1/40 and 1/160 timed there (docs/performance.md), and leaves E/1000's at 1/10.
+  c.sim.disturbance_speed_m_s = 0.25 * speed;
   c.large_time_step_s = plan.large_time_step_s;
   c.adaptive_coordination = t.numerics().adaptive_coordination();
   c.freezing.enabled = t.freezing().enabled();

@@ -264,13 +264,15 @@ TEST(NeighborList, ADrivenSphereSetMovingMeetsAFixedOneWithTheHertzForce) {
 
 // The neighbor-list scenes below: 100 um ice grains at E/1000, Hertz without
 // adhesion (a contact is active exactly while its spheres overlap), friction 0.3,
-// e = 0.5, no gravity; `skin_m` 0 lets the skin adapt.
+// e = 0.5, no gravity; `skin_m` 0 lets the skin adapt; `disturbance_speed_m_s` 0
+// gives grains at rest a tenth of a radius of reach.
 constexpr double kWeightlessGrainRadius = 100e-6;
-std::unique_ptr<Simulation> weightless_hertz_scene(double skin_m = 0.0) {
+std::unique_ptr<Simulation> weightless_hertz_scene(double skin_m = 0.0, double disturbance_speed_m_s = 0.0) {
   SimulationConfig c;
   c.gravity_m_s2 = Vec3::Zero();
   c.energy_check_interval_steps = 0;
   c.neighbor_skin_m = skin_m;
+  c.disturbance_speed_m_s = disturbance_speed_m_s;
   const double e_pa = 9.7e9 * 1e-3, nu = 0.31;
   c.time_step_s = 0.2 * rayleigh_time_step_s(kWeightlessGrainRadius, 920.0, e_pa, nu);
   InteractionTable table({MaterialProps{"ice", e_pa, nu, 920.0}});
@@ -286,9 +288,11 @@ std::unique_ptr<Simulation> weightless_hertz_scene(double skin_m = 0.0) {
 // grains at 0.03 to 0.3 m/s, half of them added during the run, each step against
 // every pair's overlap counted here by brute force; no gravity, so the bed waits at
 // rest until it is struck.
-TEST(NeighborList, ReachesThatFollowEachSpheresSpeedMissNoContactOfGrainsThrownAtABed) {
+// The same with the resting reach at its narrowest, 1/160 of a radius (a
+// disturbance speed of 1 um/s), as a full-stiffness pile's grains at rest have it.
+void expect_no_contact_of_grains_thrown_at_a_bed_missed(double disturbance_speed_m_s) {
   const double r = kWeightlessGrainRadius;
-  auto scene = weightless_hertz_scene(1.2 * r);  // reaches up to 0.6 r, six times a resting one
+  auto scene = weightless_hertz_scene(1.2 * r, disturbance_speed_m_s);  // reaches up to 0.6 r
   Simulation& sim = *scene;
   const double pitch = 2.25 * r;
   for (int x = 0; x < 8; ++x) {
@@ -348,6 +352,41 @@ TEST(NeighborList, ReachesThatFollowEachSpheresSpeedMissNoContactOfGrainsThrownA
   // The scene did what it is for: contacts, and bed grains set moving.
   EXPECT_GT(contact_steps, 1000u);
   EXPECT_GT(bed_grains_struck, 10u);
+}
+
+TEST(NeighborList, ReachesThatFollowEachSpheresSpeedMissNoContactOfGrainsThrownAtABed) {
+  {
+    SCOPED_TRACE("resting reach a tenth of a radius");
+    expect_no_contact_of_grains_thrown_at_a_bed_missed(0.0);
+  }
+  {
+    SCOPED_TRACE("resting reach 1/160 of a radius");
+    expect_no_contact_of_grains_thrown_at_a_bed_missed(1e-6);
+  }
+}
+
+// Two grains at rest are listed while their gap is under twice the resting reach:
+// what a grain at the disturbance speed covers in 200 steps, within 1/160 and 1/10
+// of the smallest radius (Simulation::describe_spheres_to_list).
+TEST(NeighborList, TheReachOfAGrainAtRestIsWhatTheDisturbanceSpeedCoversIn200Steps) {
+  const double r = kWeightlessGrainRadius;
+  auto listed = [&](double gap_m, double disturbance_speed_m_s) {
+    auto scene = weightless_hertz_scene(0.0, disturbance_speed_m_s);
+    scene->add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0);
+    scene->add_sphere(Vec3(2.0 * r + gap_m, 0, 0), Vec3::Zero(), r, 0);
+    scene->step();
+    return scene->listed_pairs();
+  };
+  const double dt = weightless_hertz_scene()->config().time_step_s;
+  const double fortieth_m_s = r / 40.0 / (200.0 * dt);  // a reach of r/40
+  EXPECT_EQ(listed(1.9 * r / 40.0, fortieth_m_s), 1u);
+  EXPECT_EQ(listed(2.1 * r / 40.0, fortieth_m_s), 0u);
+  for (const double at_most : {0.0, 1e3}) {  // none given, or one beyond the cap: r/10
+    EXPECT_EQ(listed(0.19 * r, at_most), 1u) << at_most;
+    EXPECT_EQ(listed(0.21 * r, at_most), 0u) << at_most;
+  }
+  EXPECT_EQ(listed(1.9 * r / 160.0, 1e-6), 1u);  // below the floor: r/160
+  EXPECT_EQ(listed(2.1 * r / 160.0, 1e-6), 0u);
 }
 
 // The case the reach is for, in one line: grain A at 0.1 m/s strikes grain B at
