@@ -5,29 +5,53 @@
 
 namespace snowpile::client {
 
-void ProgressBar::on_progress(const dem::Progress& p) {
+namespace {
+
+std::string duration_text(double s) {
+  char text[32];
+  if (s < 120.0) std::snprintf(text, sizeof text, "%.0fs", s);
+  else if (s < 7200.0) std::snprintf(text, sizeof text, "%.0fmin", s / 60.0);
+  else std::snprintf(text, sizeof text, "%.1fh", s / 3600.0);
+  return text;
+}
+
+}  // namespace
+
+std::string ProgressBar::line(const dem::Progress& p, double since_first_s, double first_fraction) {
   constexpr int kWidth = 28;
   const double f = std::clamp(p.fraction, 0.0, 1.0);
   const int filled = static_cast<int>(f * kWidth);
   std::string bar(filled, '#');
   bar.resize(kWidth, '.');
-  char eta[32] = "--";
-  if (f > 0.0 && p.steps_per_s > 0.0) {
-    const double elapsed = static_cast<double>(p.steps) / p.steps_per_s;
-    const double remaining = elapsed * (1.0 - f) / f;
-    std::snprintf(eta, sizeof eta, "%.0fs", remaining);
+  const double moved = f - std::clamp(first_fraction, 0.0, 1.0);
+  const std::string eta = moved > 0.0 && since_first_s > 0.0 ? duration_text(since_first_s * (1.0 - f) / moved) : "--";
+  char text[256];
+  std::string out;
+  std::snprintf(text, sizeof text, "[%s] %5.1f%%  t=%.4g s", bar.c_str(), 100.0 * f, p.simulated_time_s);
+  out += text;
+  if (p.steps > 0) out += "  " + std::to_string(p.steps) + " steps";
+  out += "  " + std::to_string(p.particles) + " particles";
+  if (p.frozen_particles > 0) out += " (" + std::to_string(p.frozen_particles) + " frozen)";
+  if (p.pile_mass_kg > 0.0) {
+    std::snprintf(text, sizeof text, "  pile %.3g g", p.pile_mass_kg * 1e3);
+    out += text;
   }
-  std::fprintf(out_, "\r[%s] %5.1f%%  t=%.4g s  %llu steps  %u particles", bar.c_str(), 100.0 * f,
-               p.simulated_time_s, static_cast<unsigned long long>(p.steps), p.particles);
-  if (p.pile_mass_kg > 0.0) std::fprintf(out_, "  pile %.3g g", p.pile_mass_kg * 1e3);
-  std::fprintf(out_, "  %.3g steps/s  ETA %s  ", p.steps_per_s, eta);
+  std::snprintf(text, sizeof text, "  %.3g steps/s  ETA %s", p.steps_per_s, eta.c_str());
+  return out + text;
+}
+
+void ProgressBar::on_progress(const dem::Progress& p) {
+  const auto now = Clock::now();
+  if (!first_) first_.emplace(now, p.fraction);
+  const double since_first_s = std::chrono::duration<double>(now - first_->first).count();
+  std::fprintf(out_, "\r%s  ", line(p, since_first_s, first_->second).c_str());
   std::fflush(out_);
   drawn_ = true;
 }
 
 void ProgressBar::finish() {
   if (!drawn_) return;
-  std::fprintf(out_, "\r%*s\r", 110, "");
+  std::fprintf(out_, "\r%*s\r", 130, "");
   std::fflush(out_);
   drawn_ = false;
 }

@@ -1,7 +1,10 @@
 #pragma once
-/// A terminal progress bar for long runs: simulated time, steps, particles, pile
-/// mass and ETA, redrawn in place on stderr.
+/// A terminal progress bar for long runs: simulated time, steps, particles (and
+/// how many are frozen), pile mass and ETA, redrawn in place on stderr.
+#include <chrono>
 #include <cstdio>
+#include <optional>
+#include <string>
 
 #include "server/dem/run_control.h"
 
@@ -14,9 +17,18 @@ class ProgressBar : public dem::ProgressObserver {
   /// Clears the bar's line; call before printing results.
   void finish();
 
+  /// The bar's text for report `p`, `since_first_s` of wall time after the first
+  /// report, whose fraction was `first_fraction`. The ETA is the wall time the
+  /// fraction still needs at the pace it has moved since then: a job watched from
+  /// the daemon reports no step count, and one resumed from a checkpoint has steps
+  /// this process never ran, so neither steps nor steps/s can give it.
+  static std::string line(const dem::Progress& p, double since_first_s, double first_fraction);
+
  private:
+  using Clock = std::chrono::steady_clock;
   FILE* out_;
   bool drawn_ = false;
+  std::optional<std::pair<Clock::time_point, double>> first_;  // when, and at what fraction
 };
 
 }  // namespace snowpile::client

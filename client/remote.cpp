@@ -113,6 +113,7 @@ int watch(const Remote& r, int64_t id) {
       p.simulated_time_s = e.progress().simulated_time_s();
       p.fraction = e.progress().fraction();
       p.particles = static_cast<uint32_t>(e.progress().particles());
+      p.frozen_particles = static_cast<uint32_t>(e.progress().frozen_particles());
       p.pile_mass_kg = e.progress().pile_mass_kg();
       p.steps_per_s = e.progress().steps_per_s();
       bar.on_progress(p);

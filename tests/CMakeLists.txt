@@ -11,6 +11,7 @@ endfunction()
 
 file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 snowpile_test_suite(unit_tests unit ${unit_sources})
+target_link_libraries(unit_tests PRIVATE snowpile_tables)
 file(GLOB validation_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*_test.cpp)
 list(FILTER validation_sources EXCLUDE REGEX "thesis_preset_test")
 snowpile_test_suite(validation_tests validation ${validation_sources})

@@ -13,6 +13,7 @@ struct Progress {
   double end_time_s = 0.0;  // the scene's limit, for a progress fraction
   uint64_t steps = 0;
   uint32_t particles = 0;
+  uint32_t frozen_particles = 0;  // of `particles`: frozen (section 3.5.2), left out until disturbed
   double pile_mass_kg = 0.0;
   double steps_per_s = 0.0;
   double fraction = 0.0;  // 0..1, the scene's best estimate

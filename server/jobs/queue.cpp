@@ -171,7 +171,7 @@ class StoreObserver : public dem::ProgressObserver {
     if (std::chrono::duration<double>(now - last_).count() < interval_s_) return;
     last_ = now;
     store_.save_progress(id_, {p.simulated_time_s, p.fraction, p.pile_mass_kg, p.steps_per_s,
-                               static_cast<int64_t>(p.particles), 0.0});
+                               static_cast<int64_t>(p.particles), 0.0, static_cast<int64_t>(p.frozen_particles)});
   }
 
  private:

@@ -69,6 +69,11 @@ CREATE TABLE progress_history (
 );
 CREATE INDEX progress_history_by_job ON progress_history(job_id, id);
 )sql",
+    // v3: how many of the particles are frozen, so that a run shows whether freezing acts.
+    R"sql(
+ALTER TABLE progress ADD COLUMN frozen_particles INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE progress_history ADD COLUMN frozen_particles INTEGER NOT NULL DEFAULT 0;
+)sql",
 };
 
 void bind_optional(Statement& s, int index, const std::optional<double>& v) {
@@ -111,6 +116,7 @@ ProgressRecord read_progress(const Statement& s) {
   p.pile_mass_kg = s.column_double(3);
   p.steps_per_s = s.column_double(4);
   p.updated_at = s.column_double(5);
+  p.frozen_particles = s.column_int(6);
   return p;
 }
 
@@ -270,8 +276,8 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
     for (const char* table : {"progress", "progress_history"}) {
       const std::string verb = std::string(table) == "progress" ? "INSERT OR REPLACE" : "INSERT";
       db_.prepare(verb + " INTO " + table +
-                  "(job_id, simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at) "
-                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
+                  "(job_id, simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles) "
+                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
           .bind(1, id)
           .bind(2, p.simulated_time_s)
           .bind(3, p.fraction)
@@ -279,6 +285,7 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
           .bind(5, p.pile_mass_kg)
           .bind(6, p.steps_per_s)
           .bind(7, at)
+          .bind(8, p.frozen_particles)
           .run();
     }
   });
@@ -291,9 +298,9 @@ std::vector<ProgressRecord> JobStore::progress_history(int64_t id, int64_t max_s
   // k = ceil(N / (max - 1)) (at most max - 1 rows) or is the latest: at most max,
   // evenly spread.
   auto s = db_.prepare(
-      "WITH h AS (SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, "
+      "WITH h AS (SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles, "
       "ROW_NUMBER() OVER (ORDER BY id) - 1 AS n, COUNT(*) OVER () AS total FROM progress_history WHERE job_id = ?1) "
-      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at FROM h "
+      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles FROM h "
       "WHERE total <= ?2 OR n % ((total + ?2 - 2) / (?2 - 1)) = 0 OR n = total - 1 ORDER BY n");
   s.bind(1, id);
   s.bind(2, max_samples);
@@ -305,7 +312,7 @@ std::vector<ProgressRecord> JobStore::progress_history(int64_t id, int64_t max_s
 std::optional<ProgressRecord> JobStore::progress(int64_t id) {
   std::lock_guard lock(mutex_);
   auto s = db_.prepare(
-      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at FROM progress "
+      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles FROM progress "
       "WHERE job_id = ?1");
   s.bind(1, id);
   if (!s.step()) return std::nullopt;

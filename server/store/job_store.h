@@ -42,6 +42,7 @@ struct ProgressRecord {
   double simulated_time_s = 0.0, fraction = 0.0, pile_mass_kg = 0.0, steps_per_s = 0.0;
   int64_t particles = 0;
   double updated_at = 0.0;
+  int64_t frozen_particles = 0;
 };
 
 struct JobFilter {
@@ -54,7 +55,7 @@ struct JobFilter {
 
 class JobStore {
  public:
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   /// Opens the store and brings its schema up to kSchemaVersion.
   explicit JobStore(const std::string& path);

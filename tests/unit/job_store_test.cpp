@@ -53,12 +53,15 @@ TEST_F(TempDb, LifecycleStampsTimesAndKeepsResultsProgressAndLog) {
   store.set_state(id, JobState::kRunning);
   EXPECT_GT(store.job(id)->started_at, 0.0);
   store.save_progress(id, {0.1, 0.5, 0.0, 1e5, 1234, 0.0});
-  store.save_progress(id, {0.2, 0.6, 2e-5, 1e5, 1500, 0.0});
+  store.save_progress(id, {0.2, 0.6, 2e-5, 1e5, 1500, 0.0, 40});
   EXPECT_EQ(store.progress(id)->particles, 1500);
+  EXPECT_EQ(store.progress(id)->frozen_particles, 40);
   const auto history = store.progress_history(id);
   ASSERT_EQ(history.size(), 2u);  // the dashboard's pile mass against time, oldest first
   EXPECT_DOUBLE_EQ(history[0].simulated_time_s, 0.1);
   EXPECT_DOUBLE_EQ(history[1].pile_mass_kg, 2e-5);
+  EXPECT_EQ(history[0].frozen_particles, 0);
+  EXPECT_EQ(history[1].frozen_particles, 40);
   store.append_log(id, "info", "started");
   store.save_result(id, {R"({"repose":{}})", 37.2, 1e-4, std::nullopt, 12.5});
   store.set_state(id, JobState::kSucceeded);
@@ -103,14 +106,40 @@ TEST_F(TempDb, AVersionOneDatabaseIsMigratedKeepingItsJobs) {
     id = store.insert_job(job("repose", "old"));
   }
   {
-    // As a version-1 build left it: no progress history yet.
+    // As a version-1 build left it: no progress history yet, no frozen count.
     snowpile::store::Database db(path());
-    db.exec("DROP TABLE progress_history; UPDATE schema_version SET version = 1");
+    db.exec("DROP TABLE progress_history; ALTER TABLE progress DROP COLUMN frozen_particles; "
+            "UPDATE schema_version SET version = 1");
   }
   JobStore store(path());
   EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
   EXPECT_EQ(store.job(id)->spec_hash, "old");
   EXPECT_TRUE(store.progress_history(id).empty());
+  EXPECT_TRUE(store.integrity_ok());
+}
+
+TEST_F(TempDb, AVersionTwoDatabaseKeepsItsProgressWithNoneFrozen) {
+  int64_t id = 0;
+  {
+    JobStore store(path());
+    id = store.insert_job(job("repose", "old"));
+    store.save_progress(id, {0.3, 0.2, 1e-4, 500, 9000, 0.0});
+  }
+  {
+    // As a version-2 build left it: its progress rows without a frozen count.
+    snowpile::store::Database db(path());
+    db.exec("ALTER TABLE progress DROP COLUMN frozen_particles; "
+            "ALTER TABLE progress_history DROP COLUMN frozen_particles; UPDATE schema_version SET version = 2");
+  }
+  JobStore store(path());
+  EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
+  ASSERT_TRUE(store.progress(id).has_value());
+  EXPECT_EQ(store.progress(id)->particles, 9000);
+  EXPECT_EQ(store.progress(id)->frozen_particles, 0);
+  ASSERT_EQ(store.progress_history(id).size(), 1u);
+  EXPECT_EQ(store.progress_history(id)[0].frozen_particles, 0);
+  store.save_progress(id, {0.4, 0.3, 2e-4, 500, 9500, 0.0, 12});
+  EXPECT_EQ(store.progress(id)->frozen_particles, 12);
   EXPECT_TRUE(store.integrity_ok());
 }
 

@@ -48,6 +48,14 @@ function progressBar(fraction) {
   fill.style.width = `${(f * 100).toFixed(1)}%`;
   return h('div', { class: 'bar', role: 'progressbar', 'aria-valuemin': '0', 'aria-valuemax': '1', 'aria-valuenow': f.toFixed(4) }, fill);
 }
+// How far a job has got, in words: simulated time, particles (how many frozen), pile mass.
+function progressText(p) {
+  if (!p || !p.simulated_time_s) return '';
+  const parts = [`t = ${fmt(p.simulated_time_s, 3)} s`, `${Number(p.particles || 0).toLocaleString('en')} particles`];
+  if (Number(p.frozen_particles || 0) > 0) parts[1] += ` (${Number(p.frozen_particles).toLocaleString('en')} frozen)`;
+  if (p.pile_mass_kg) parts.push(`pile ${fmt(p.pile_mass_kg * 1e3, 3)} g`);
+  return ` ${parts.join(' · ')}`;
+}
 const stateBadge = (state) => h('span', { class: `state state-${state}` }, state);
 
 // Jobs: a table that the daemon's job list keeps up to date.
@@ -135,7 +143,8 @@ async function jobPage(id) {
   const render = async () => {
     let job;
     try { job = await api(`/api/jobs/${id}`); } catch (e) { header.replaceChildren(h('p', { class: 'error' }, e.message)); return; }
-    const live = h('span', { id: 'job-progress' }, progressBar(job.state === 'SUCCEEDED' ? 1 : job.progress?.fraction));
+    const live = h('span', { id: 'job-progress' }, progressBar(job.state === 'SUCCEEDED' ? 1 : job.progress?.fraction),
+      h('span', { class: 'muted', id: 'job-progress-text' }, progressText(job.progress)));
     header.replaceChildren(h('p', {}, `${job.kind} · `, stateBadge(job.state), ' ', live,
       job.sweep_id !== '0' ? h('span', {}, ' · sweep ', h('a', { href: `#/sweep/${job.sweep_id}` }, job.sweep_id)) : '',
       job.error ? h('span', { class: 'error' }, ` ${job.error}`) : ''));
@@ -177,7 +186,10 @@ async function jobPage(id) {
   if (job && (job.state === 'QUEUED' || job.state === 'RUNNING')) {
     const source = stream(`/api/jobs/${id}/events`, (event) => {
       const bar = document.querySelector('#job-progress');
-      if (bar && event.progress) bar.replaceChildren(progressBar(event.progress.fraction));
+      if (bar && event.progress) {
+        bar.replaceChildren(progressBar(event.progress.fraction),
+          h('span', { class: 'muted', id: 'job-progress-text' }, progressText(event.progress)));
+      }
       if (event.final) { source.close(); render(); }
     });
   }

@@ -47,6 +47,7 @@ class StepLoop {
     p.end_time_s = end_time_s_;
     p.steps = sim_.stats().steps;
     p.particles = static_cast<uint32_t>(sim_.bodies().size());
+    p.frozen_particles = static_cast<uint32_t>(sim_.frozen_count());
     p.pile_mass_kg = pile_mass_kg;
     p.steps_per_s = rate_elapsed_s > 0.0 ? static_cast<double>(p.steps - rate_start_steps_) / rate_elapsed_s : 0.0;
     p.fraction = fraction;
