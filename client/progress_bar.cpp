@@ -42,9 +42,11 @@ std::string ProgressBar::line(const dem::Progress& p, double since_first_s, doub
 
 void ProgressBar::on_progress(const dem::Progress& p) {
   const auto now = Clock::now();
-  if (!first_) first_.emplace(now, p.fraction);
-  const double since_first_s = std::chrono::duration<double>(now - first_->first).count();
-  std::fprintf(out_, "\r%s  ", line(p, since_first_s, first_->second).c_str());
+  // A watch opens with the job's state before any progress (t = 0, fraction 0):
+  // the pace counts from the first report that says how far the job is.
+  if (!first_ && (p.simulated_time_s > 0.0 || p.fraction > 0.0)) first_.emplace(now, p.fraction);
+  const double since_first_s = first_ ? std::chrono::duration<double>(now - first_->first).count() : 0.0;
+  std::fprintf(out_, "\r%s  ", line(p, since_first_s, first_ ? first_->second : p.fraction).c_str());
   std::fflush(out_);
   drawn_ = true;
 }

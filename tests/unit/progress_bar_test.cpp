@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <string>
+
 namespace snowpile::client {
 namespace {
 
@@ -39,6 +42,24 @@ TEST(ProgressBar, NoEtaBeforeTheFractionMovesAndNoFrozenCountWhenNoneIsFrozen) {
   EXPECT_NE(text.find("1234 steps"), std::string::npos) << text;
   EXPECT_EQ(text.find("frozen"), std::string::npos) << text;
   EXPECT_NE(ProgressBar::line(p, 50.0, 0.3).find("ETA --"), std::string::npos);
+}
+
+// `snowpile watch` first gets the job's state with no progress in it; the pace
+// must not count from there, or a job seen at 49% reads an ETA of a few seconds.
+TEST(ProgressBar, AWatchsOpeningReportWithoutProgressIsNotWhereThePaceStarts) {
+  FILE* out = std::tmpfile();
+  ASSERT_NE(out, nullptr);
+  ProgressBar bar(out);
+  bar.on_progress(dem::Progress{});
+  bar.on_progress(report(0.487));
+  std::fflush(out);
+  std::rewind(out);
+  std::string drawn(4096, '\0');
+  drawn.resize(std::fread(drawn.data(), 1, drawn.size(), out));
+  std::fclose(out);
+  const std::string last = drawn.substr(drawn.rfind('\r'));
+  EXPECT_NE(last.find("48.7%"), std::string::npos) << last;
+  EXPECT_NE(last.find("ETA --"), std::string::npos) << last;
 }
 
 }  // namespace
