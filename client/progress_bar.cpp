@@ -46,16 +46,18 @@ void ProgressBar::on_progress(const dem::Progress& p) {
   // the pace counts from the first report that says how far the job is.
   if (!first_ && (p.simulated_time_s > 0.0 || p.fraction > 0.0)) first_.emplace(now, p.fraction);
   const double since_first_s = first_ ? std::chrono::duration<double>(now - first_->first).count() : 0.0;
-  std::fprintf(out_, "\r%s  ", line(p, since_first_s, first_ ? first_->second : p.fraction).c_str());
+  const std::string text = line(p, since_first_s, first_ ? first_->second : p.fraction);
+  // Padded to the widest line drawn, so that a shorter one leaves nothing behind.
+  width_ = std::max(width_, static_cast<int>(text.size()));
+  std::fprintf(out_, "\r%-*s", width_, text.c_str());
   std::fflush(out_);
-  drawn_ = true;
 }
 
 void ProgressBar::finish() {
-  if (!drawn_) return;
-  std::fprintf(out_, "\r%*s\r", 130, "");
+  if (width_ == 0) return;
+  std::fprintf(out_, "\r%*s\r", width_, "");
   std::fflush(out_);
-  drawn_ = false;
+  width_ = 0;
 }
 
 }  // namespace snowpile::client

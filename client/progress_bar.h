@@ -27,7 +27,7 @@ class ProgressBar : public dem::ProgressObserver {
  private:
   using Clock = std::chrono::steady_clock;
   FILE* out_;
-  bool drawn_ = false;
+  int width_ = 0;  // of the widest line drawn since the last finish; 0: none drawn
   std::optional<std::pair<Clock::time_point, double>> first_;  // when, and at what fraction
 };
 

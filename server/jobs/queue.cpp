@@ -170,8 +170,12 @@ class StoreObserver : public dem::ProgressObserver {
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last_).count() < interval_s_) return;
     last_ = now;
-    store_.save_progress(id_, {p.simulated_time_s, p.fraction, p.pile_mass_kg, p.steps_per_s,
-                               static_cast<int64_t>(p.particles), 0.0, static_cast<int64_t>(p.frozen_particles)});
+    store_.save_progress(id_, {.simulated_time_s = p.simulated_time_s,
+                               .fraction = p.fraction,
+                               .pile_mass_kg = p.pile_mass_kg,
+                               .steps_per_s = p.steps_per_s,
+                               .particles = static_cast<int64_t>(p.particles),
+                               .frozen_particles = static_cast<int64_t>(p.frozen_particles)});
   }
 
  private:

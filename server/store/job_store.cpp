@@ -1,6 +1,7 @@
 #include "server/store/job_store.h"
 
 #include <chrono>
+#include <string>
 
 namespace snowpile::store {
 
@@ -107,6 +108,11 @@ JobRecord read_job(const Statement& s) {
   j.error = s.column_text(12);
   return j;
 }
+
+// The columns of `progress` and `progress_history` in the order read_progress
+// reads them and save_progress binds them (from ?2).
+const std::string kProgressColumns =
+    "simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles";
 
 ProgressRecord read_progress(const Statement& s) {
   ProgressRecord p;
@@ -275,9 +281,7 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
   db_.transaction([&] {
     for (const char* table : {"progress", "progress_history"}) {
       const std::string verb = std::string(table) == "progress" ? "INSERT OR REPLACE" : "INSERT";
-      db_.prepare(verb + " INTO " + table +
-                  "(job_id, simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles) "
-                  "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
+      db_.prepare(verb + " INTO " + table + "(job_id, " + kProgressColumns + ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
           .bind(1, id)
           .bind(2, p.simulated_time_s)
           .bind(3, p.fraction)
@@ -297,11 +301,10 @@ std::vector<ProgressRecord> JobStore::progress_history(int64_t id, int64_t max_s
   // All N rows when N <= max. Else row n is kept when n is a multiple of
   // k = ceil(N / (max - 1)) (at most max - 1 rows) or is the latest: at most max,
   // evenly spread.
-  auto s = db_.prepare(
-      "WITH h AS (SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles, "
-      "ROW_NUMBER() OVER (ORDER BY id) - 1 AS n, COUNT(*) OVER () AS total FROM progress_history WHERE job_id = ?1) "
-      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles FROM h "
-      "WHERE total <= ?2 OR n % ((total + ?2 - 2) / (?2 - 1)) = 0 OR n = total - 1 ORDER BY n");
+  auto s = db_.prepare("WITH h AS (SELECT " + kProgressColumns +
+                       ", ROW_NUMBER() OVER (ORDER BY id) - 1 AS n, COUNT(*) OVER () AS total FROM progress_history "
+                       "WHERE job_id = ?1) SELECT " + kProgressColumns +
+                       " FROM h WHERE total <= ?2 OR n % ((total + ?2 - 2) / (?2 - 1)) = 0 OR n = total - 1 ORDER BY n");
   s.bind(1, id);
   s.bind(2, max_samples);
   std::vector<ProgressRecord> history;
@@ -311,9 +314,7 @@ std::vector<ProgressRecord> JobStore::progress_history(int64_t id, int64_t max_s
 
 std::optional<ProgressRecord> JobStore::progress(int64_t id) {
   std::lock_guard lock(mutex_);
-  auto s = db_.prepare(
-      "SELECT simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles FROM progress "
-      "WHERE job_id = ?1");
+  auto s = db_.prepare("SELECT " + kProgressColumns + " FROM progress WHERE job_id = ?1");
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
   return read_progress(s);

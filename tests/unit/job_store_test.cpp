@@ -53,7 +53,7 @@ TEST_F(TempDb, LifecycleStampsTimesAndKeepsResultsProgressAndLog) {
   store.set_state(id, JobState::kRunning);
   EXPECT_GT(store.job(id)->started_at, 0.0);
   store.save_progress(id, {0.1, 0.5, 0.0, 1e5, 1234, 0.0});
-  store.save_progress(id, {0.2, 0.6, 2e-5, 1e5, 1500, 0.0, 40});
+  store.save_progress(id, {0.2, 0.6, 2e-5, 1e5, 1500, 0.0, /*frozen_particles=*/40});
   EXPECT_EQ(store.progress(id)->particles, 1500);
   EXPECT_EQ(store.progress(id)->frozen_particles, 40);
   const auto history = store.progress_history(id);
@@ -138,7 +138,7 @@ TEST_F(TempDb, AVersionTwoDatabaseKeepsItsProgressWithNoneFrozen) {
   EXPECT_EQ(store.progress(id)->frozen_particles, 0);
   ASSERT_EQ(store.progress_history(id).size(), 1u);
   EXPECT_EQ(store.progress_history(id)[0].frozen_particles, 0);
-  store.save_progress(id, {0.4, 0.3, 2e-4, 500, 9500, 0.0, 12});
+  store.save_progress(id, {0.4, 0.3, 2e-4, 500, 9500, 0.0, /*frozen_particles=*/12});
   EXPECT_EQ(store.progress(id)->frozen_particles, 12);
   EXPECT_TRUE(store.integrity_ok());
 }

@@ -56,6 +56,9 @@ function progressText(p) {
   if (p.pile_mass_kg) parts.push(`pile ${fmt(p.pile_mass_kg * 1e3, 3)} g`);
   return ` ${parts.join(' · ')}`;
 }
+// The job page's live part: the bar and the words beside it.
+const liveProgress = (fraction, progress) =>
+  [progressBar(fraction), h('span', { class: 'muted', id: 'job-progress-text' }, progressText(progress))];
 const stateBadge = (state) => h('span', { class: `state state-${state}` }, state);
 
 // Jobs: a table that the daemon's job list keeps up to date.
@@ -143,8 +146,7 @@ async function jobPage(id) {
   const render = async () => {
     let job;
     try { job = await api(`/api/jobs/${id}`); } catch (e) { header.replaceChildren(h('p', { class: 'error' }, e.message)); return; }
-    const live = h('span', { id: 'job-progress' }, progressBar(job.state === 'SUCCEEDED' ? 1 : job.progress?.fraction),
-      h('span', { class: 'muted', id: 'job-progress-text' }, progressText(job.progress)));
+    const live = h('span', { id: 'job-progress' }, ...liveProgress(job.state === 'SUCCEEDED' ? 1 : job.progress?.fraction, job.progress));
     header.replaceChildren(h('p', {}, `${job.kind} · `, stateBadge(job.state), ' ', live,
       job.sweep_id !== '0' ? h('span', {}, ' · sweep ', h('a', { href: `#/sweep/${job.sweep_id}` }, job.sweep_id)) : '',
       job.error ? h('span', { class: 'error' }, ` ${job.error}`) : ''));
@@ -186,10 +188,7 @@ async function jobPage(id) {
   if (job && (job.state === 'QUEUED' || job.state === 'RUNNING')) {
     const source = stream(`/api/jobs/${id}/events`, (event) => {
       const bar = document.querySelector('#job-progress');
-      if (bar && event.progress) {
-        bar.replaceChildren(progressBar(event.progress.fraction),
-          h('span', { class: 'muted', id: 'job-progress-text' }, progressText(event.progress)));
-      }
+      if (bar && event.progress) bar.replaceChildren(...liveProgress(event.progress.fraction, event.progress));
       if (event.final) { source.close(); render(); }
     });
   }
