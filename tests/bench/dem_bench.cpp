@@ -146,7 +146,8 @@ void BM_NeighborRebuild(benchmark::State& state) {
   std::uniform_real_distribution<double> along(0.0, side_m);
   Spheres spheres;
   for (size_t k = 0; k < count; ++k) {
-    spheres.pos.emplace_back(along(rng), along(rng), along(rng));
+    const double z = along(rng), y = along(rng), x = along(rng);  // one by one: see Hopper::fill
+    spheres.pos.emplace_back(x, y, z);
     spheres.offset.push_back(Vec3::Zero());
     spheres.radius.push_back(kRadiusM);
     spheres.body.push_back(static_cast<uint32_t>(k));
@@ -210,7 +211,12 @@ void BM_DragForce(benchmark::State& state) {
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> sideways(-0.05, 0.05), down(0.0, 1.5);
   for (size_t i = 0; i < kBodies; ++i) {
-    velocity[i] = i % 10 == 0 ? Vec3(sideways(rng) * 1e-3, 0, 0) : Vec3(sideways(rng), sideways(rng), -down(rng));
+    if (i % 10 == 0) {
+      velocity[i] = Vec3(sideways(rng) * 1e-3, 0, 0);
+    } else {
+      const double vz = -down(rng), vy = sideways(rng), vx = sideways(rng);  // one by one: see Hopper::fill
+      velocity[i] = Vec3(vx, vy, vz);
+    }
     radius[i] = 225e-6 + 190e-6 * static_cast<double>(i % 5) / 4.0;
   }
   const Drag drag{DragParams{}};
@@ -269,15 +275,18 @@ void BM_ContactLaw(benchmark::State& state) {
   std::vector<contact::ContactState> states(kContacts);
   for (size_t k = 0; k < kContacts; ++k) {
     auto& in = inputs[k];
-    in.normal = Vec3(unit(rng), unit(rng), 1.0).normalized();
+    const double ny = unit(rng), nx = unit(rng);  // one by one: see Hopper::fill
+    in.normal = Vec3(nx, ny, 1.0).normalized();
     in.r_eff_m = r_eff_m;
     in.m_eff_kg = contact::effective_mass(mass_kg, mass_kg);
     in.rolling_inertia_kg_m2 = 0.5 * about_contact_kg_m2;
     in.rolling_compliance = 2.0 * kGrainRadiusM / about_contact_kg_m2;
     in.dt_s = dt_s;
     const double p = phase(rng);
-    breathing[k] = {rest(rng), std::cos(p), std::sin(p), 1e-4 * Vec3(unit(rng), unit(rng), unit(rng)),
-                    0.1 * Vec3(unit(rng), unit(rng), unit(rng))};
+    const double rest_overlap = rest(rng);
+    const double az = unit(rng), ay = unit(rng), ax = unit(rng);  // one by one: see Hopper::fill
+    const double bz = unit(rng), by = unit(rng), bx = unit(rng);
+    breathing[k] = {rest_overlap, std::cos(p), std::sin(p), 1e-4 * Vec3(ax, ay, az), 0.1 * Vec3(bx, by, bz)};
   }
   // Each step turns every contact's phase by one step of the period.
   const double turn_cos = std::cos(2.0 * kPi / kPeriodSteps), turn_sin = std::sin(2.0 * kPi / kPeriodSteps);

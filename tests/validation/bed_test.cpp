@@ -34,7 +34,8 @@ TEST(Bed, TwoThousandSpheresSettleInABox) {
   for (int layer = 0; added < 2000; ++layer) {
     for (int ix = 0; ix < per_row && added < 2000; ++ix) {
       for (int iy = 0; iy < per_row && added < 2000; ++iy) {
-        const Vec3 p(-half + (ix + 0.5) * pitch + jitter(rng), -half + (iy + 0.5) * pitch + jitter(rng),
+        const double jitter_y = jitter(rng), jitter_x = jitter(rng);  // one by one: see Hopper::fill
+        const Vec3 p(-half + (ix + 0.5) * pitch + jitter_x, -half + (iy + 0.5) * pitch + jitter_y,
                      r_max + layer * pitch);
         sim.add_sphere(p, Vec3::Zero(), radius(rng), 0);
         ++added;

@@ -310,9 +310,11 @@ void expect_no_contact_of_grains_thrown_at_a_bed_missed(double disturbance_speed
   for (int x = 0; x < 6; ++x) {
     for (int y = 0; y < 5; ++y) {
       for (int z = 0; z < 2; ++z) {
-        const Vec3 at(3.0 * r * x + jitter(rng), 3.0 * r * y + jitter(rng), pitch + 2.5 * r + 3.0 * r * z);
+        const double jitter_y = jitter(rng), jitter_x = jitter(rng);  // one by one: see Hopper::fill
+        const Vec3 at(3.0 * r * x + jitter_x, 3.0 * r * y + jitter_y, pitch + 2.5 * r + 3.0 * r * z);
         const double speed_m_s = 0.03 * std::pow(10.0, unit(rng));  // 0.03 to 0.3 m/s
-        const Vec3 heading = Vec3(unit(rng) - 0.5, unit(rng) - 0.5, -1.0).normalized();
+        const double heading_y = unit(rng) - 0.5, heading_x = unit(rng) - 0.5;
+        const Vec3 heading = Vec3(heading_x, heading_y, -1.0).normalized();
         if (z == 0) {
           sim.add_sphere(at, speed_m_s * heading, r, 0);
         } else {

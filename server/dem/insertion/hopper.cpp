@@ -40,10 +40,16 @@ size_t Hopper::fill(Simulation& sim, double time_s) {
     while (created_per_type_[t] < due) {
       bool placed = false;
       for (int attempt = 0; attempt < config_.max_attempts && !placed; ++attempt) {
-        const Vec3 p = config_.center + Vec3(u(rng_) * usable, u(rng_) * usable, 0.0);
+        // Drawn one by one: the order in which a call's arguments are evaluated is
+        // unspecified (gcc goes last to first, clang first to last, so one seed made
+        // two piles), and this is gcc's order, which every seed's pile was drawn in.
+        const double dy = u(rng_) * usable;
+        const double dx = u(rng_) * usable;
+        const Vec3 p = config_.center + Vec3(dx, dy, 0.0);
         if (!free_at(sim, p, bound)) continue;
         if (type.clump) {
-          const Quat q = Quat(gauss(rng_), gauss(rng_), gauss(rng_), gauss(rng_)).normalized();
+          const double qz = gauss(rng_), qy = gauss(rng_), qx = gauss(rng_), qw = gauss(rng_);
+          const Quat q = Quat(qw, qx, qy, qz).normalized();
           sim.add_clump(p, q, Vec3::Zero(), clump_templates_[t], config_.material, static_cast<uint32_t>(t));
         } else {
           sim.add_sphere(p, Vec3::Zero(), type.radius_m, config_.material, static_cast<uint32_t>(t));
