@@ -98,7 +98,12 @@ test("a running job's progress bar advances without a reload", async () => {
   const first = await waitFor('the job to report progress', async () => {
     const v = await value();
     return v > 0 && v < 0.9 ? v : 0;
-  }, 120000);
+  }, 120000).catch(async (e) => {
+    // Say whether the job had not started, or had finished before the page looked
+    // (this wait once timed out on a loaded machine, and the log said no more).
+    const job = await getJson(`${base()}/api/jobs/${runningJob}`).catch(() => ({}));
+    throw new Error(`${e.message}: the bar read ${await value()}; the job: ${JSON.stringify({ state: job.state, progress: job.progress?.simulated_time_s })}`);
+  });
   const later = await waitFor('the bar to move', async () => { const v = await value(); return v > first ? v : 0; }, 60000);
   assert.ok(later > first);
   assert.equal(await page.evaluate(() => window.__not_reloaded), true, 'the page was reloaded');
