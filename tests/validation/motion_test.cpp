@@ -383,9 +383,9 @@ TEST(NeighborList, TheReachOfAGrainAtRestIsWhatTheDisturbanceSpeedCoversIn200Ste
   const double fortieth_m_s = r / 40.0 / (200.0 * dt);  // a reach of r/40
   EXPECT_EQ(listed(1.9 * r / 40.0, fortieth_m_s), 1u);
   EXPECT_EQ(listed(2.1 * r / 40.0, fortieth_m_s), 0u);
-  for (const double at_most : {0.0, 1e3}) {  // none given, or one beyond the cap: r/10
-    EXPECT_EQ(listed(0.19 * r, at_most), 1u) << at_most;
-    EXPECT_EQ(listed(0.21 * r, at_most), 0u) << at_most;
+  for (const double speed_m_s : {0.0, 1e3}) {  // none given, or one beyond the cap: r/10
+    EXPECT_EQ(listed(0.19 * r, speed_m_s), 1u) << speed_m_s;
+    EXPECT_EQ(listed(0.21 * r, speed_m_s), 0u) << speed_m_s;
   }
   EXPECT_EQ(listed(1.9 * r / 160.0, 1e-6), 1u);  // below the floor: r/160
   EXPECT_EQ(listed(2.1 * r / 160.0, 1e-6), 0u);

@@ -102,7 +102,7 @@ test("a running job's progress bar advances without a reload", async () => {
     // Say whether the job had not started, or had finished before the page looked
     // (this wait once timed out on a loaded machine, and the log said no more).
     const job = await getJson(`${base()}/api/jobs/${runningJob}`).catch(() => ({}));
-    throw new Error(`${e.message}: the bar read ${await value()}; the job: ${JSON.stringify({ state: job.state, progress: job.progress?.simulated_time_s })}`);
+    throw new Error(`${e.message}: the bar read ${await value()}; the job: ${JSON.stringify({ state: job.state, simulated_time_s: job.progress?.simulated_time_s })}`);
   });
   const later = await waitFor('the bar to move', async () => { const v = await value(); return v > first ? v : 0; }, 60000);
   assert.ok(later > first);
