@@ -19,9 +19,9 @@ class ProgressBar : public dem::ProgressObserver {
 
   /// The bar's text for report `p`, `since_first_s` of wall time after the first
   /// report, whose fraction was `first_fraction`. The ETA is the wall time the
-  /// fraction still needs at the pace it has moved since then: a job watched from
-  /// the daemon reports no step count, and one resumed from a checkpoint has steps
-  /// this process never ran, so neither steps nor steps/s can give it.
+  /// fraction still needs at the pace it has moved since then: a job resumed from a
+  /// checkpoint counts the steps run before it, which this pace leaves out, and a
+  /// scene's step count to its end is not known (the pile may stop growing early).
   static std::string line(const dem::Progress& p, double since_first_s, double first_fraction);
 
  private:

@@ -114,6 +114,7 @@ int watch(const Remote& r, int64_t id) {
       p.fraction = e.progress().fraction();
       p.particles = static_cast<uint32_t>(e.progress().particles());
       p.frozen_particles = static_cast<uint32_t>(e.progress().frozen_particles());
+      p.steps = e.progress().steps();
       p.pile_mass_kg = e.progress().pile_mass_kg();
       p.steps_per_s = e.progress().steps_per_s();
       bar.on_progress(p);

@@ -175,7 +175,8 @@ class StoreObserver : public dem::ProgressObserver {
                                .pile_mass_kg = p.pile_mass_kg,
                                .steps_per_s = p.steps_per_s,
                                .particles = static_cast<int64_t>(p.particles),
-                               .frozen_particles = static_cast<int64_t>(p.frozen_particles)});
+                               .frozen_particles = static_cast<int64_t>(p.frozen_particles),
+                               .steps = static_cast<int64_t>(p.steps)});
   }
 
  private:

@@ -38,6 +38,7 @@ void fill_progress(v1::JobProgress* out, const ProgressLike& p) {
   out->set_pile_mass_kg(p.pile_mass_kg);
   out->set_steps_per_s(p.steps_per_s);
   out->set_frozen_particles(static_cast<uint64_t>(p.frozen_particles));
+  out->set_steps(static_cast<uint64_t>(p.steps));
 }
 
 // The parameters a table of jobs shows: the sweep's axes, then a few per kind.

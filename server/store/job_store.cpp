@@ -75,6 +75,11 @@ CREATE INDEX progress_history_by_job ON progress_history(job_id, id);
 ALTER TABLE progress ADD COLUMN frozen_particles INTEGER NOT NULL DEFAULT 0;
 ALTER TABLE progress_history ADD COLUMN frozen_particles INTEGER NOT NULL DEFAULT 0;
 )sql",
+    // v4: the job's step count, so that a watched or listed job shows it as a local run does.
+    R"sql(
+ALTER TABLE progress ADD COLUMN steps INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE progress_history ADD COLUMN steps INTEGER NOT NULL DEFAULT 0;
+)sql",
 };
 
 void bind_optional(Statement& s, int index, const std::optional<double>& v) {
@@ -112,7 +117,7 @@ JobRecord read_job(const Statement& s) {
 // The columns of `progress` and `progress_history` in the order read_progress
 // reads them and save_progress binds them (from ?2).
 const std::string kProgressColumns =
-    "simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles";
+    "simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles, steps";
 
 ProgressRecord read_progress(const Statement& s) {
   ProgressRecord p;
@@ -123,6 +128,7 @@ ProgressRecord read_progress(const Statement& s) {
   p.steps_per_s = s.column_double(4);
   p.updated_at = s.column_double(5);
   p.frozen_particles = s.column_int(6);
+  p.steps = s.column_int(7);
   return p;
 }
 
@@ -281,7 +287,7 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
   db_.transaction([&] {
     for (const char* table : {"progress", "progress_history"}) {
       const std::string verb = std::string(table) == "progress" ? "INSERT OR REPLACE" : "INSERT";
-      db_.prepare(verb + " INTO " + table + "(job_id, " + kProgressColumns + ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
+      db_.prepare(verb + " INTO " + table + "(job_id, " + kProgressColumns + ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)")
           .bind(1, id)
           .bind(2, p.simulated_time_s)
           .bind(3, p.fraction)
@@ -290,6 +296,7 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
           .bind(6, p.steps_per_s)
           .bind(7, at)
           .bind(8, p.frozen_particles)
+          .bind(9, p.steps)
           .run();
     }
   });

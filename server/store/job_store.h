@@ -43,6 +43,7 @@ struct ProgressRecord {
   int64_t particles = 0;
   double updated_at = 0.0;
   int64_t frozen_particles = 0;
+  int64_t steps = 0;  // of the job so far, those before a resume included
 };
 
 struct JobFilter {
@@ -55,7 +56,7 @@ struct JobFilter {
 
 class JobStore {
  public:
-  static constexpr int kSchemaVersion = 3;
+  static constexpr int kSchemaVersion = 4;
 
   /// Opens the store and brings its schema up to kSchemaVersion.
   explicit JobStore(const std::string& path);

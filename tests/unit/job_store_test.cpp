@@ -53,15 +53,18 @@ TEST_F(TempDb, LifecycleStampsTimesAndKeepsResultsProgressAndLog) {
   store.set_state(id, JobState::kRunning);
   EXPECT_GT(store.job(id)->started_at, 0.0);
   store.save_progress(id, {0.1, 0.5, 0.0, 1e5, 1234, 0.0});
-  store.save_progress(id, {0.2, 0.6, 2e-5, 1e5, 1500, 0.0, /*frozen_particles=*/40});
+  store.save_progress(id, {0.2, 0.6, 2e-5, 1e5, 1500, 0.0, /*frozen_particles=*/40, /*steps=*/2631579});
   EXPECT_EQ(store.progress(id)->particles, 1500);
   EXPECT_EQ(store.progress(id)->frozen_particles, 40);
+  EXPECT_EQ(store.progress(id)->steps, 2631579);
   const auto history = store.progress_history(id);
   ASSERT_EQ(history.size(), 2u);  // the dashboard's pile mass against time, oldest first
   EXPECT_DOUBLE_EQ(history[0].simulated_time_s, 0.1);
   EXPECT_DOUBLE_EQ(history[1].pile_mass_kg, 2e-5);
   EXPECT_EQ(history[0].frozen_particles, 0);
   EXPECT_EQ(history[1].frozen_particles, 40);
+  EXPECT_EQ(history[0].steps, 0);
+  EXPECT_EQ(history[1].steps, 2631579);
   store.append_log(id, "info", "started");
   store.save_result(id, {R"({"repose":{}})", 37.2, 1e-4, std::nullopt, 12.5});
   store.set_state(id, JobState::kSucceeded);
@@ -106,10 +109,10 @@ TEST_F(TempDb, AVersionOneDatabaseIsMigratedKeepingItsJobs) {
     id = store.insert_job(job("repose", "old"));
   }
   {
-    // As a version-1 build left it: no progress history yet, no frozen count.
+    // As a version-1 build left it: no progress history yet, no frozen count, no steps.
     snowpile::store::Database db(path());
     db.exec("DROP TABLE progress_history; ALTER TABLE progress DROP COLUMN frozen_particles; "
-            "UPDATE schema_version SET version = 1");
+            "ALTER TABLE progress DROP COLUMN steps; UPDATE schema_version SET version = 1");
   }
   JobStore store(path());
   EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
@@ -126,10 +129,11 @@ TEST_F(TempDb, AVersionTwoDatabaseKeepsItsProgressWithNoneFrozen) {
     store.save_progress(id, {0.3, 0.2, 1e-4, 500, 9000, 0.0});
   }
   {
-    // As a version-2 build left it: its progress rows without a frozen count.
+    // As a version-2 build left it: its progress rows without a frozen count or steps.
     snowpile::store::Database db(path());
-    db.exec("ALTER TABLE progress DROP COLUMN frozen_particles; "
-            "ALTER TABLE progress_history DROP COLUMN frozen_particles; UPDATE schema_version SET version = 2");
+    db.exec("ALTER TABLE progress DROP COLUMN frozen_particles; ALTER TABLE progress DROP COLUMN steps; "
+            "ALTER TABLE progress_history DROP COLUMN frozen_particles; ALTER TABLE progress_history DROP COLUMN steps; "
+            "UPDATE schema_version SET version = 2");
   }
   JobStore store(path());
   EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
@@ -140,6 +144,32 @@ TEST_F(TempDb, AVersionTwoDatabaseKeepsItsProgressWithNoneFrozen) {
   EXPECT_EQ(store.progress_history(id)[0].frozen_particles, 0);
   store.save_progress(id, {0.4, 0.3, 2e-4, 500, 9500, 0.0, /*frozen_particles=*/12});
   EXPECT_EQ(store.progress(id)->frozen_particles, 12);
+  EXPECT_TRUE(store.integrity_ok());
+}
+
+TEST_F(TempDb, AVersionThreeDatabaseKeepsItsProgressAndCountsStepsFromItsNextSample) {
+  int64_t id = 0;
+  {
+    JobStore store(path());
+    id = store.insert_job(job("repose", "old"));
+    store.save_progress(id, {0.5, 0.33, 3.7e-3, 350, 28500, 0.0, /*frozen_particles=*/170});
+  }
+  {
+    // As a version-3 build left it (the whole thesis run's database): no step count.
+    snowpile::store::Database db(path());
+    db.exec("ALTER TABLE progress DROP COLUMN steps; ALTER TABLE progress_history DROP COLUMN steps; "
+            "UPDATE schema_version SET version = 3");
+  }
+  JobStore store(path());
+  EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
+  ASSERT_TRUE(store.progress(id).has_value());
+  EXPECT_EQ(store.progress(id)->frozen_particles, 170);
+  EXPECT_EQ(store.progress(id)->steps, 0);
+  ASSERT_EQ(store.progress_history(id).size(), 1u);
+  EXPECT_DOUBLE_EQ(store.progress_history(id)[0].pile_mass_kg, 3.7e-3);
+  store.save_progress(id, {0.51, 0.34, 3.7e-3, 350, 28600, 0.0, /*frozen_particles=*/171, /*steps=*/6710526});
+  EXPECT_EQ(store.progress(id)->steps, 6710526);
+  EXPECT_EQ(store.progress_history(id).back().steps, 6710526);
   EXPECT_TRUE(store.integrity_ok());
 }
 

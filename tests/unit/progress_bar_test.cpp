@@ -20,7 +20,7 @@ dem::Progress report(double fraction) {
 }
 
 // From 0.2 to 0.4 in 20 s: the 0.6 left takes 60 s at that pace, whatever the
-// steps (a job watched from the daemon reports none).
+// steps (a resumed job's count includes steps run before its resume).
 TEST(ProgressBar, TheEtaIsTheWallTimeTheFractionStillNeedsAtItsPaceSinceTheFirstReport) {
   const std::string text = ProgressBar::line(report(0.4), 20.0, 0.2);
   EXPECT_NE(text.find("ETA 60s"), std::string::npos) << text;

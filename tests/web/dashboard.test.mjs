@@ -134,9 +134,11 @@ test('the job page shows the profile chart and the angle', async () => {
   assert.ok(repose.profile.length > 0, 'the pile has a profile');
   await page.goto(`${base()}/#/job/${runningJob}`);
   await page.waitForSelector('#profile-chart circle.point');
-  // Its last progress in words, as the daemon stored it.
+  // Its last progress in words, as the daemon stored it, its step count included.
+  assert.ok(Number(job.progress.steps) > 0, `the stored progress counts steps: ${JSON.stringify(job.progress)}`);
   const words = await page.textContent('#job-progress-text');
-  assert.match(words, new RegExp(`t = [0-9.]+ s · ${Number(job.progress.particles).toLocaleString('en')} particles`));
+  const count = (n) => Number(n).toLocaleString('en');
+  assert.match(words, new RegExp(`t = [0-9.]+ s · ${count(job.progress.steps)} steps · ${count(job.progress.particles)} particles`));
   const angleText = await page.textContent('#angle');
   assert.equal(angleText, `${repose.angle_of_repose_deg.toFixed(1)} ± ${repose.angle_of_repose_std_deg.toFixed(1)}°`);
   assert.equal(await page.locator('#profile-chart .profile-points circle').count(), repose.profile.length);

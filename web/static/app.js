@@ -48,11 +48,14 @@ function progressBar(fraction) {
   fill.style.width = `${(f * 100).toFixed(1)}%`;
   return h('div', { class: 'bar', role: 'progressbar', 'aria-valuemin': '0', 'aria-valuemax': '1', 'aria-valuenow': f.toFixed(4) }, fill);
 }
-// How far a job has got, in words: simulated time, particles (how many frozen), pile mass.
+// How far a job has got, in words: simulated time, steps, particles (how many frozen), pile mass.
 function progressText(p) {
   if (!p || !p.simulated_time_s) return '';
-  const parts = [`t = ${fmt(p.simulated_time_s, 3)} s`, `${Number(p.particles || 0).toLocaleString('en')} particles`];
-  if (Number(p.frozen_particles || 0) > 0) parts[1] += ` (${Number(p.frozen_particles).toLocaleString('en')} frozen)`;
+  const parts = [`t = ${fmt(p.simulated_time_s, 3)} s`];
+  if (Number(p.steps || 0) > 0) parts.push(`${Number(p.steps).toLocaleString('en')} steps`);
+  let particles = `${Number(p.particles || 0).toLocaleString('en')} particles`;
+  if (Number(p.frozen_particles || 0) > 0) particles += ` (${Number(p.frozen_particles).toLocaleString('en')} frozen)`;
+  parts.push(particles);
   if (p.pile_mass_kg) parts.push(`pile ${fmt(p.pile_mass_kg * 1e3, 3)} g`);
   return ` ${parts.join(' · ')}`;
 }
