@@ -17,6 +17,21 @@ std::string duration_text(double s) {
 
 }  // namespace
 
+std::string progress_words(const dem::Progress& p) {
+  char text[64];
+  std::snprintf(text, sizeof text, "t=%.4g s", p.simulated_time_s);
+  std::string out = text;
+  if (p.steps > 0) out += "  " + std::to_string(p.steps) + " steps";
+  out += "  " + std::to_string(p.particles) + " particles";
+  if (p.frozen_particles > 0) out += " (" + std::to_string(p.frozen_particles) + " frozen)";
+  if (p.pile_mass_kg > 0.0) {
+    std::snprintf(text, sizeof text, "  pile %.3g g", p.pile_mass_kg * 1e3);
+    out += text;
+  }
+  std::snprintf(text, sizeof text, "  %.3g steps/s", p.steps_per_s);
+  return out + text;
+}
+
 std::string ProgressBar::line(const dem::Progress& p, double since_first_s, double first_fraction) {
   constexpr int kWidth = 28;
   const double f = std::clamp(p.fraction, 0.0, 1.0);
@@ -25,19 +40,9 @@ std::string ProgressBar::line(const dem::Progress& p, double since_first_s, doub
   bar.resize(kWidth, '.');
   const double moved = f - std::clamp(first_fraction, 0.0, 1.0);
   const std::string eta = moved > 0.0 && since_first_s > 0.0 ? duration_text(since_first_s * (1.0 - f) / moved) : "--";
-  char text[256];
-  std::string out;
-  std::snprintf(text, sizeof text, "[%s] %5.1f%%  t=%.4g s", bar.c_str(), 100.0 * f, p.simulated_time_s);
-  out += text;
-  if (p.steps > 0) out += "  " + std::to_string(p.steps) + " steps";
-  out += "  " + std::to_string(p.particles) + " particles";
-  if (p.frozen_particles > 0) out += " (" + std::to_string(p.frozen_particles) + " frozen)";
-  if (p.pile_mass_kg > 0.0) {
-    std::snprintf(text, sizeof text, "  pile %.3g g", p.pile_mass_kg * 1e3);
-    out += text;
-  }
-  std::snprintf(text, sizeof text, "  %.3g steps/s  ETA %s", p.steps_per_s, eta.c_str());
-  return out + text;
+  char text[64];
+  std::snprintf(text, sizeof text, "[%s] %5.1f%%  ", bar.c_str(), 100.0 * f);
+  return text + progress_words(p) + "  ETA " + eta;
 }
 
 void ProgressBar::on_progress(const dem::Progress& p) {

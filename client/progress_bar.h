@@ -10,6 +10,10 @@
 
 namespace snowpile::client {
 
+/// A report in words: simulated time, steps (when counted), particles (how many
+/// frozen), pile mass (when there is one) and steps a second.
+std::string progress_words(const dem::Progress& p);
+
 class ProgressBar : public dem::ProgressObserver {
  public:
   explicit ProgressBar(FILE* out) : out_(out) {}

@@ -58,6 +58,18 @@ grpc::Status get_job(const Remote& r, int64_t id, v1::Job& job) {
   return stub(r)->GetJob(&ctx, req, &job);
 }
 
+dem::Progress from_proto(const v1::JobProgress& in) {
+  dem::Progress p;
+  p.simulated_time_s = in.simulated_time_s();
+  p.fraction = in.fraction();
+  p.particles = static_cast<uint32_t>(in.particles());
+  p.frozen_particles = static_cast<uint32_t>(in.frozen_particles());
+  p.steps = in.steps();
+  p.pile_mass_kg = in.pile_mass_kg();
+  p.steps_per_s = in.steps_per_s();
+  return p;
+}
+
 }  // namespace
 
 int submit(const Remote& r, const v1::JobSpec& spec, int64_t priority, bool rerun, bool then_watch) {
@@ -86,8 +98,10 @@ int status(const Remote& r, int64_t id) {
     job.clear_result();
     std::printf("%s\n", jobs::to_json(job, true).c_str());
   } else {
-    std::printf("job %lld %s %s %.0f%%%s%s\n", static_cast<long long>(job.id()), job.kind().c_str(),
-                v1::JobState_Name(job.state()).c_str(), 100.0 * job.progress().fraction(),
+    // The last stored report in words, once the job has one.
+    const std::string words = job.progress().simulated_time_s() > 0.0 ? "  " + progress_words(from_proto(job.progress())) : "";
+    std::printf("job %lld %s %s %.0f%%%s%s%s\n", static_cast<long long>(job.id()), job.kind().c_str(),
+                v1::JobState_Name(job.state()).c_str(), 100.0 * job.progress().fraction(), words.c_str(),
                 job.error().empty() ? "" : "  error: ", job.error().c_str());
   }
   return exit_for(job.state());
@@ -109,15 +123,7 @@ int watch(const Remote& r, int64_t id) {
       std::printf("%s\n", jobs::to_json(e).c_str());
       std::fflush(stdout);
     } else if (tty && e.state() == v1::RUNNING) {
-      dem::Progress p;
-      p.simulated_time_s = e.progress().simulated_time_s();
-      p.fraction = e.progress().fraction();
-      p.particles = static_cast<uint32_t>(e.progress().particles());
-      p.frozen_particles = static_cast<uint32_t>(e.progress().frozen_particles());
-      p.steps = e.progress().steps();
-      p.pile_mass_kg = e.progress().pile_mass_kg();
-      p.steps_per_s = e.progress().steps_per_s();
-      bar.on_progress(p);
+      bar.on_progress(from_proto(e.progress()));
     }
     if (e.final()) break;
   }

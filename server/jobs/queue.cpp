@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include <google/protobuf/struct.pb.h>
 
@@ -168,15 +169,19 @@ class StoreObserver : public dem::ProgressObserver {
   void on_progress(const dem::Progress& p) override {
     fan_out_(p);
     const auto now = std::chrono::steady_clock::now();
-    if (std::chrono::duration<double>(now - last_).count() < interval_s_) return;
+    if (std::chrono::duration<double>(now - last_).count() < interval_s_) {
+      unsaved_ = p;
+      return;
+    }
     last_ = now;
-    store_.save_progress(id_, {.simulated_time_s = p.simulated_time_s,
-                               .fraction = p.fraction,
-                               .pile_mass_kg = p.pile_mass_kg,
-                               .steps_per_s = p.steps_per_s,
-                               .particles = static_cast<int64_t>(p.particles),
-                               .frozen_particles = static_cast<int64_t>(p.frozen_particles),
-                               .steps = static_cast<int64_t>(p.steps)});
+    save(p);
+  }
+  /// Stores the latest report if the interval held it back, so that a job that
+  /// ended says where it ended (a quick pile read 42% done after it succeeded).
+  void flush() {
+    if (!unsaved_) return;
+    const dem::Progress latest = *unsaved_;
+    save(latest);
   }
 
  private:
@@ -185,6 +190,18 @@ class StoreObserver : public dem::ProgressObserver {
   double interval_s_;
   std::function<void(const dem::Progress&)> fan_out_;
   std::chrono::steady_clock::time_point last_{};
+  std::optional<dem::Progress> unsaved_;
+
+  void save(const dem::Progress& p) {
+    unsaved_.reset();
+    store_.save_progress(id_, {.simulated_time_s = p.simulated_time_s,
+                               .fraction = p.fraction,
+                               .pile_mass_kg = p.pile_mass_kg,
+                               .steps_per_s = p.steps_per_s,
+                               .particles = static_cast<int64_t>(p.particles),
+                               .frozen_particles = static_cast<int64_t>(p.frozen_particles),
+                               .steps = static_cast<int64_t>(p.steps)});
+  }
 };
 
 }  // namespace
@@ -257,6 +274,7 @@ void JobQueue::run_one(int64_t id) {
     final_state = store::JobState::kFailed;
     error = e.what();
   }
+  observer.flush();
   bool requeue = false;
   {
     std::lock_guard lock(mutex_);

@@ -54,6 +54,8 @@ repose_id=$("$cli" submit --preset quick --set repose.stop.max_time_s=0.03 --jso
 "$cli" watch "$repose_id" --json > "$tmp/events.json"
 check "repose events end SUCCEEDED and final" bash -c "tail -1 '$tmp/events.json' | grep -Eq '\"state\": ?\"SUCCEEDED\"' && tail -1 '$tmp/events.json' | grep -Eq '\"final\": ?true'"
 check "repose result has an angle field" bash -c "'$cli' result $repose_id | grep -q stop_reason"
+# Its status in words: where it ended (simulated time, steps, particles).
+check "repose status says where it ended" bash -c "'$cli' status $repose_id | grep -Eq '^job $repose_id repose SUCCEEDED 100%  t=0\.03 s  [0-9]+ steps  [0-9]+ particles'"
 
 # Bad input is refused with INVALID_ARGUMENT naming the field; nothing is stored.
 before=$("$cli" jobs --json | grep -c '"id"' || true)

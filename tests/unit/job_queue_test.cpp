@@ -5,6 +5,10 @@
 #include <filesystem>
 #include <thread>
 
+#include <google/protobuf/util/json_util.h>
+
+#include "snowpile/v1/result.pb.h"
+
 #include "server/jobs/queue.h"
 #include "server/jobs/spec.h"
 
@@ -88,6 +92,26 @@ TEST_F(QueueTest, CancelStopsARunningJobWithinOneSecondAndTheWorkerMovesOn) {
   EXPECT_LT(std::chrono::steady_clock::now() - asked, 1s);
   EXPECT_TRUE(wait_for(store, next, store::JobState::kSucceeded, 20s));
   EXPECT_TRUE(store.progress(pile).has_value());  // it reported progress while it ran
+}
+
+// Progress is stored at most once a minute here, so only the job's first report
+// gets in on time: the last one, at its end, is kept back and must be stored when
+// the job ends, or a finished pile reads as a fraction of the way there.
+TEST_F(QueueTest, AJobThatEndedStoresItsLastProgressThoughTheIntervalHeldItBack) {
+  store::JobStore store(db());
+  jobs::JobQueue queue(store, {1, 60.0, ""});
+  auto pile = long_pile();
+  pile.mutable_repose()->mutable_stop()->set_max_time_s(0.4);  // about 2 s of wall time: several reports
+  const int64_t id = queue.submit(pile).job_id;
+  ASSERT_TRUE(wait_for(store, id, store::JobState::kSucceeded, 60s));
+  v1::JobResult result;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(store.result(id)->result_json, &result).ok());
+  const auto progress = store.progress(id);
+  ASSERT_TRUE(progress.has_value());
+  EXPECT_EQ(progress->fraction, 1.0);
+  EXPECT_EQ(progress->simulated_time_s, result.stats().simulated_time_s());
+  EXPECT_EQ(progress->steps, static_cast<int64_t>(result.stats().steps()));
+  EXPECT_EQ(store.progress_history(id).size(), 2u) << "the first report and the last";
 }
 
 TEST_F(QueueTest, ShutdownRequeuesRunningJobsAndARestartFinishesQueuedOnes) {
