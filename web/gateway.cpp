@@ -5,8 +5,11 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
+#include <charconv>
 #include <chrono>
+#include <limits>
 #include <thread>
+#include <variant>
 
 #include "client/tables.h"
 #include "server/auth/token.h"
@@ -62,7 +65,30 @@ void refuse(httplib::Response& res, int code, const std::string& message) {
   res.set_content(error_json(message), "application/json");
 }
 
-int64_t id_of(const httplib::Request& req) { return std::stoll(req.matches[1].str()); }
+// A whole number from a URL, all of `text`, within [lo, hi] (the range of the
+// proto field it fills; the daemon checks its own limits after): the value, or
+// the error that names the field and the range.
+std::variant<int64_t, std::string> whole_number(const std::string& field, const std::string& text, int64_t lo,
+                                                int64_t hi) {
+  int64_t value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error == std::errc() && end == text.data() + text.size() && value >= lo && value <= hi) return value;
+  return field + " = '" + text + "' is not a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+}
+
+constexpr int64_t kMaxId = std::numeric_limits<int64_t>::max();
+
+// The id in a route's path (its digits matched by `(\d+)`): false, with a 400
+// sent, when it does not fit a job or sweep id.
+bool id_of(const httplib::Request& req, httplib::Response& res, const std::string& field, int64_t& id) {
+  auto parsed = whole_number(field, req.matches[1].str(), 0, kMaxId);
+  if (auto* error = std::get_if<std::string>(&parsed)) {
+    refuse(res, 400, *error);
+    return false;
+  }
+  id = std::get<int64_t>(parsed);
+  return true;
+}
 
 // Query parameters of /api/jobs and /api/events as a ListJobs request; an
 // empty string when they are valid, else the error naming the parameter.
@@ -75,14 +101,19 @@ std::string list_request(const httplib::Request& req, v1::ListJobsRequest& out) 
     }
     out.set_state(state);
   }
-  try {
-    if (req.has_param("sweep") && !req.get_param_value("sweep").empty()) {
-      out.set_sweep_id(std::stoll(req.get_param_value("sweep")));
-    }
-    if (req.has_param("page_size")) out.set_page_size(std::stoi(req.get_param_value("page_size")));
-    if (req.has_param("after")) out.set_page_after_id(std::stoll(req.get_param_value("after")));
-  } catch (const std::exception&) {
-    return "sweep, page_size and after are whole numbers";
+  const auto number = [&](const char* name, int64_t lo, int64_t hi, auto set) -> std::string {
+    if (!req.has_param(name) || req.get_param_value(name).empty()) return "";
+    auto parsed = whole_number(name, req.get_param_value(name), lo, hi);
+    if (auto* error = std::get_if<std::string>(&parsed)) return *error;
+    set(std::get<int64_t>(parsed));
+    return "";
+  };
+  constexpr int64_t kInt32Min = std::numeric_limits<int32_t>::min(), kInt32Max = std::numeric_limits<int32_t>::max();
+  for (const auto& error : {number("sweep", 0, kMaxId, [&](int64_t v) { out.set_sweep_id(v); }),
+                            number("page_size", kInt32Min, kInt32Max,
+                                   [&](int64_t v) { out.set_page_size(static_cast<int32_t>(v)); }),
+                            number("after", 0, kMaxId, [&](int64_t v) { out.set_page_after_id(v); })}) {
+    if (!error.empty()) return error;
   }
   if (req.has_param("kind")) out.set_kind(req.get_param_value("kind"));
   return "";
@@ -102,6 +133,17 @@ Gateway::Gateway(GatewayOptions options)
   // Each open event stream holds a thread: room for many dashboards.
   http_->new_task_queue = [] { return new httplib::ThreadPool(64); };
   http_->set_payload_max_length(1 << 20);  // a job spec is a few kB
+  // A handler that throws answers in the API's JSON, saying what went wrong.
+  http_->set_exception_handler([](const httplib::Request& req, httplib::Response& res, std::exception_ptr thrown) {
+    std::string what = "an unknown error";
+    try {
+      std::rethrow_exception(thrown);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    refuse(res, 500, req.method + " " + req.path + " failed: " + what);
+  });
   routes();
 }
 
@@ -153,20 +195,22 @@ void Gateway::routes() {
 
   http.Get(R"(/api/jobs/(\d+))", [this](const httplib::Request& req, httplib::Response& res) {
     v1::GetJobRequest request;
-    request.set_job_id(id_of(req));
+    int64_t id = 0;
+    if (!id_of(req, res, "job_id", id)) return;
+    request.set_job_id(id);
     v1::Job job;
     reply(res, call(&v1::Snowpile::Stub::GetJob, request, &job), job);
   });
 
   http.Get(R"(/api/jobs/(\d+)/particles)", [this](const httplib::Request& req, httplib::Response& res) {
     v1::GetParticlesRequest request;
-    request.set_job_id(id_of(req));
+    int64_t id = 0;
+    if (!id_of(req, res, "job_id", id)) return;
+    request.set_job_id(id);
     if (req.has_param("max")) {
-      try {
-        request.set_max_particles(static_cast<uint32_t>(std::stoul(req.get_param_value("max"))));
-      } catch (const std::exception&) {
-        return refuse(res, 400, "max = '" + req.get_param_value("max") + "' is not a whole number of particles");
-      }
+      auto max = whole_number("max", req.get_param_value("max"), 0, std::numeric_limits<uint32_t>::max());
+      if (auto* error = std::get_if<std::string>(&max)) return refuse(res, 400, *error + " (particles)");
+      request.set_max_particles(static_cast<uint32_t>(std::get<int64_t>(max)));
     }
     v1::Particles particles;
     reply(res, call(&v1::Snowpile::Stub::GetParticles, request, &particles), particles);
@@ -174,7 +218,8 @@ void Gateway::routes() {
 
   // A job's progress as Server-Sent Events (the JobEvent JSON), until it ends.
   http.Get(R"(/api/jobs/(\d+)/events)", [this](const httplib::Request& req, httplib::Response& res) {
-    const int64_t id = id_of(req);
+    int64_t id = 0;
+    if (!id_of(req, res, "job_id", id)) return;
     res.set_chunked_content_provider("text/event-stream", [this, id](size_t, httplib::DataSink& sink) {
       // Streams of a few seconds each, so that a dashboard that went away while
       // the job waited in the queue frees its thread.
@@ -236,14 +281,18 @@ void Gateway::routes() {
 
   http.Get(R"(/api/sweeps/(\d+))", [this](const httplib::Request& req, httplib::Response& res) {
     v1::GetSweepRequest request;
-    request.set_sweep_id(id_of(req));
+    int64_t id = 0;
+    if (!id_of(req, res, "sweep_id", id)) return;
+    request.set_sweep_id(id);
     v1::Sweep sweep;
     reply(res, call(&v1::Snowpile::Stub::GetSweep, request, &sweep), sweep);
   });
 
   http.Get(R"(/api/sweeps/(\d+)\.csv)", [this](const httplib::Request& req, httplib::Response& res) {
     v1::GetSweepRequest request;
-    request.set_sweep_id(id_of(req));
+    int64_t id = 0;
+    if (!id_of(req, res, "sweep_id", id)) return;
+    request.set_sweep_id(id);
     v1::Sweep sweep;
     const auto status = call(&v1::Snowpile::Stub::GetSweep, request, &sweep);
     if (!status.ok()) return reply(res, status, sweep);
@@ -287,7 +336,9 @@ void Gateway::routes() {
   http.Post(R"(/api/jobs/(\d+)/cancel)", [this, authorized](const httplib::Request& req, httplib::Response& res) {
     if (!authorized(req, res)) return;
     v1::CancelJobRequest request;
-    request.set_job_id(id_of(req));
+    int64_t id = 0;
+    if (!id_of(req, res, "job_id", id)) return;
+    request.set_job_id(id);
     v1::CancelJobResponse response;
     reply(res, call(&v1::Snowpile::Stub::CancelJob, request, &response), response);
   });

@@ -149,6 +149,25 @@ test('the job page shows the profile chart and the angle', async () => {
   await shot('job-page');
 });
 
+test('numbers in a URL that no field can hold are refused with 400, naming the field and its range', async () => {
+  const cases = [
+    ['/api/jobs/99999999999999999999', /^job_id = '99999999999999999999' is not a whole number in \[0, 9223372036854775807\]$/],
+    ['/api/sweeps/99999999999999999999.csv', /^sweep_id = '99999999999999999999' is not a whole number in \[0, 9223372036854775807\]$/],
+    ['/api/jobs?page_size=99999999999', /^page_size = '99999999999' is not a whole number in \[-2147483648, 2147483647\]$/],
+    ['/api/jobs?after=1e3', /^after = '1e3' is not a whole number/],
+    ['/api/jobs/1/particles?max=-1', /^max = '-1' is not a whole number in \[0, 4294967295\] \(particles\)$/],
+  ];
+  for (const [path, message] of cases) {
+    const r = await fetch(`${base()}${path}`);
+    assert.equal(r.status, 400, path);
+    assert.match((await r.json()).error, message, path);
+  }
+  // In range, the daemon answers with its own limits.
+  const r = await fetch(`${base()}/api/jobs?page_size=-3`);
+  assert.equal(r.status, 400);
+  assert.match((await r.json()).error, /^page_size = -3 is out of range: allowed \[0, 10000\]/);
+});
+
 test('without a token, requests that change state are refused with 403', async () => {
   const before = (await getJson(`${base()}/api/jobs`)).jobs.length;
   const spec = JSON.parse(snowpile('run', 'impact', '--print-spec'));
