@@ -4,12 +4,14 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include <google/protobuf/descriptor.h>
@@ -27,6 +29,21 @@
 namespace {
 
 namespace pb = google::protobuf;
+
+// CLI11 saturates a number past its type (job 99999999999999999999 was asked for
+// as job 9223372036854775807): the text itself must be a whole number in range.
+CLI::Validator whole_number_in(int64_t lo, int64_t hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        int64_t value = 0;
+        const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+        if (error == std::errc() && end == text.data() + text.size() && value >= lo && value <= hi) return "";
+        return "'" + text + "' is not a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+      },
+      "INT in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+}
+
+constexpr int64_t kMaxId = std::numeric_limits<int64_t>::max();
 using snowpile::jobs::SpecError;
 
 constexpr int kExitOk = 0;
@@ -278,24 +295,25 @@ int main(int argc, char** argv) {
   submit->add_option("file", submit_file, "scene file: protobuf JSON of JobSpec");
   submit->add_option("--preset", submit_preset, "a shipped preset instead of a file");
   submit->add_option("--set", submit_sets, "override a field: PATH=VALUE")->type_name("PATH=VALUE");
-  submit->add_option("--priority", priority, "higher runs first (default 0)");
+  submit->add_option("--priority", priority, "higher runs first (default 0)")
+      ->check(whole_number_in(std::numeric_limits<int64_t>::min(), kMaxId));
   submit->add_flag("--rerun", rerun, "run even if an identical spec already succeeded");
   submit->add_flag("--watch", submit_watch, "then watch it to the end");
   add_remote(submit);
   int64_t job_id = 0;
   auto* status = app.add_subcommand("status", "a job's state and progress");
-  status->add_option("id", job_id, "job id")->required();
+  status->add_option("id", job_id, "job id")->required()->check(whole_number_in(1, kMaxId));
   add_remote(status);
   auto* watch = app.add_subcommand("watch", "follow a job to its end (progress bar; --json streams events)");
-  watch->add_option("id", job_id, "job id")->required();
+  watch->add_option("id", job_id, "job id")->required()->check(whole_number_in(1, kMaxId));
   add_remote(watch);
   auto* result = app.add_subcommand("result", "a finished job's result (JSON, or --csv)");
   bool csv = false;
-  result->add_option("id", job_id, "job id")->required();
+  result->add_option("id", job_id, "job id")->required()->check(whole_number_in(1, kMaxId));
   result->add_flag("--csv", csv, "one header line and one row");
   add_remote(result);
   auto* cancel = app.add_subcommand("cancel", "cancel a queued or running job");
-  cancel->add_option("id", job_id, "job id")->required();
+  cancel->add_option("id", job_id, "job id")->required()->check(whole_number_in(1, kMaxId));
   add_remote(cancel);
   auto* sweep_cmd = app.add_subcommand("sweep", "submit a parameter sweep: a base spec and axes");
   std::string sweep_file, sweep_preset;
@@ -310,12 +328,13 @@ int main(int argc, char** argv) {
       ->required();
   sweep_cmd->add_flag("--zip", zip, "combine the axes' i-th values instead of every combination");
   sweep_cmd->add_option("--repeat", repeats, "runs per point on successive seeds (default 1)")->check(CLI::Range(1, 1000));
-  sweep_cmd->add_option("--priority", priority, "higher runs first (default 0)");
+  sweep_cmd->add_option("--priority", priority, "higher runs first (default 0)")
+      ->check(whole_number_in(std::numeric_limits<int64_t>::min(), kMaxId));
   add_remote(sweep_cmd);
   int64_t sweep_id = 0;
   bool export_csv = false;
   auto* export_cmd = app.add_subcommand("export", "a sweep's table: one row per job (JSON, or --csv)");
-  export_cmd->add_option("sweep", sweep_id, "sweep id")->required();
+  export_cmd->add_option("sweep", sweep_id, "sweep id")->required()->check(whole_number_in(1, kMaxId));
   export_cmd->add_flag("--csv", export_csv, "CSV instead of JSON");
   add_remote(export_cmd);
   auto* jobs_cmd = app.add_subcommand("jobs", "list jobs");
@@ -323,7 +342,7 @@ int main(int argc, char** argv) {
   int64_t sweep_filter = 0;
   jobs_cmd->add_option("--state", state_filter, "QUEUED, RUNNING, SUCCEEDED, FAILED or CANCELLED");
   jobs_cmd->add_option("--kind", kind_filter, "repose, impact or pulloff");
-  jobs_cmd->add_option("--sweep", sweep_filter, "sweep id");
+  jobs_cmd->add_option("--sweep", sweep_filter, "sweep id")->check(whole_number_in(1, kMaxId));
   add_remote(jobs_cmd);
 
   try {

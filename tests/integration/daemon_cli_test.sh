@@ -67,7 +67,10 @@ echo '{"impact": {"nosuch": 1}}' > "$tmp/unknown.json"
 set +e
 "$cli" submit "$tmp/unknown.json" 2>> "$tmp/bad.err"; unknown_rc=$?
 "$cli" status 1 --server 127.0.0.1:1 2> /dev/null; unreachable_rc=$?
+"$cli" status 99999999999999999999 2> "$tmp/big_id.err"; big_id_rc=$?
 set -e
+check "a job id past int64: exit 2, named with its range, not asked for as another id" bash -c \
+  "test $big_id_rc -eq 2 && grep -q \"id: '99999999999999999999' is not a whole number in \[1, 9223372036854775807\]\" '$tmp/big_id.err'"
 check "unknown field: exit 2, named" bash -c "test $unknown_rc -eq 2 && grep -q nosuch '$tmp/bad.err'"
 check "server unreachable: exit 3" test "$unreachable_rc" -eq 3
 check "negative radius: exit 2" test "$bad_rc" -eq 2
