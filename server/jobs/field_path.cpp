@@ -4,6 +4,8 @@
 
 #include <charconv>
 #include <cmath>
+#include <limits>
+#include <type_traits>
 #include <sstream>
 #include <vector>
 
@@ -58,6 +60,29 @@ bool parse_double(const std::string& text, double& out) {
   char* end = nullptr;
   out = std::strtod(text.c_str(), &end);
   return !text.empty() && end == text.c_str() + text.size();
+}
+
+// An integer field's value in T's range: its digits exactly, or a whole number
+// written with an exponent (1e4) up to 2^53, where a double still holds every
+// integer. Through a double alone, 2^53 + 1 lost its last digit and a value past
+// T's range wrapped (threads = 99999999999 read as 1215752191).
+template <class T>
+std::string parse_integer(const std::string& text, T& out) {
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), out);
+  const std::string range =
+      "out of range: allowed [" + std::to_string(std::numeric_limits<T>::min()) + ", " +
+      std::to_string(std::numeric_limits<T>::max()) + "]";
+  if (error == std::errc() && end == text.data() + text.size()) return "";
+  if (error == std::errc::result_out_of_range && end == text.data() + text.size()) return range;
+  double d;
+  if (!parse_double(text, d) || d != std::floor(d)) return "not an integer";
+  if (std::is_unsigned_v<T> && d < 0) return "not a non-negative integer";
+  if (std::fabs(d) > 9007199254740992.0) return "out of range for an exponent: write its digits";
+  if (d < static_cast<double>(std::numeric_limits<T>::min()) || d > static_cast<double>(std::numeric_limits<T>::max())) {
+    return range;
+  }
+  out = static_cast<T>(d);
+  return "";
 }
 
 // Walks to the message holding the last segment; creates sub-messages on the way
@@ -151,19 +176,19 @@ std::string set_field(pb::Message& root, const std::string& path, const std::str
     case pb::FieldDescriptor::CPPTYPE_INT64:
     case pb::FieldDescriptor::CPPTYPE_UINT32:
     case pb::FieldDescriptor::CPPTYPE_UINT64: {
-      double d;
-      if (!parse_double(value, d) || d != std::floor(d)) return bad("an integer");
-      const bool is_unsigned = field->cpp_type() == pb::FieldDescriptor::CPPTYPE_UINT32 ||
-                               field->cpp_type() == pb::FieldDescriptor::CPPTYPE_UINT64;
-      if (is_unsigned && d < 0) return bad("a non-negative integer");
-      if (rep) return "field path '" + path + "': lists of integers cannot be set by path";
+      const auto set = [&](auto parsed, auto setter) -> std::string {
+        const std::string error = parse_integer(value, parsed);
+        if (!error.empty()) return "field path '" + path + "': '" + value + "' is " + error;
+        if (rep) return "field path '" + path + "': lists of integers cannot be set by path";
+        (refl->*setter)(msg, field, parsed);
+        return {};
+      };
       switch (field->cpp_type()) {
-        case pb::FieldDescriptor::CPPTYPE_INT32: refl->SetInt32(msg, field, static_cast<int32_t>(d)); break;
-        case pb::FieldDescriptor::CPPTYPE_INT64: refl->SetInt64(msg, field, static_cast<int64_t>(d)); break;
-        case pb::FieldDescriptor::CPPTYPE_UINT32: refl->SetUInt32(msg, field, static_cast<uint32_t>(d)); break;
-        default: refl->SetUInt64(msg, field, static_cast<uint64_t>(d)); break;
+        case pb::FieldDescriptor::CPPTYPE_INT32: return set(int32_t{}, &pb::Reflection::SetInt32);
+        case pb::FieldDescriptor::CPPTYPE_INT64: return set(int64_t{}, &pb::Reflection::SetInt64);
+        case pb::FieldDescriptor::CPPTYPE_UINT32: return set(uint32_t{}, &pb::Reflection::SetUInt32);
+        default: return set(uint64_t{}, &pb::Reflection::SetUInt64);
       }
-      return {};
     }
     case pb::FieldDescriptor::CPPTYPE_BOOL: {
       if (rep) return "field path '" + path + "': lists of booleans cannot be set by path";

@@ -149,6 +149,32 @@ TEST(FieldPath, ErrorsNameThePath) {
   EXPECT_NE(jobs::set_field(spec, "impact.contact.rolling", "SIDEWAYS").find("ROLLING_CDT"), std::string::npos);
 }
 
+// Integers are read as typed, in their field's range: through a double, a seed
+// past 2^53 lost its last digit and 99999999999 threads wrapped to 1215752191.
+TEST(FieldPath, IntegersKeepEveryDigitAndRefuseValuesTheirFieldCannotHold) {
+  v1::JobSpec spec;
+  EXPECT_EQ(jobs::set_field(spec, "seed", "9007199254740993"), "");
+  EXPECT_EQ(spec.seed(), 9007199254740993ULL);
+  EXPECT_EQ(jobs::set_field(spec, "seed", "18446744073709551615"), "");
+  EXPECT_EQ(spec.seed(), 18446744073709551615ULL);
+  EXPECT_EQ(jobs::set_field(spec, "seed", "99999999999999999999"),
+            "field path 'seed': '99999999999999999999' is out of range: allowed [0, 18446744073709551615]");
+  EXPECT_EQ(jobs::set_field(spec, "repose.numerics.threads", "99999999999"),
+            "field path 'repose.numerics.threads': '99999999999' is out of range: allowed [0, 4294967295]");
+  EXPECT_EQ(spec.repose().numerics().threads(), 0u) << "nothing set by a refused value";
+  EXPECT_EQ(jobs::set_field(spec, "repose.numerics.threads", "-1"),
+            "field path 'repose.numerics.threads': '-1' is not a non-negative integer");
+  EXPECT_EQ(jobs::set_field(spec, "repose.numerics.threads", "1.5"),
+            "field path 'repose.numerics.threads': '1.5' is not an integer");
+  // A whole number with an exponent is still one, where a double holds it exactly.
+  EXPECT_EQ(jobs::set_field(spec, "seed", "1e4"), "");
+  EXPECT_EQ(spec.seed(), 10000u);
+  EXPECT_EQ(jobs::set_field(spec, "seed", "1e17"),
+            "field path 'seed': '1e17' is out of range for an exponent: write its digits");
+  EXPECT_EQ(jobs::set_field(spec, "repose.numerics.threads", "1e10"),
+            "field path 'repose.numerics.threads': '1e10' is out of range: allowed [0, 4294967295]");
+}
+
 TEST(Presets, EveryShippedPresetIsValid) {
   ASSERT_FALSE(jobs::presets().empty());
   for (const auto& [name, text] : jobs::presets()) {
