@@ -23,6 +23,7 @@
 #include "server/dem/simulation.h"
 #include "server/jobs/field_path.h"
 #include "server/jobs/presets.h"
+#include "server/jobs/ranges.h"
 #include "server/jobs/run.h"
 #include "server/jobs/spec.h"
 
@@ -163,9 +164,18 @@ int run_command(const std::string& kind, const std::string& spec_file, const std
 
 int measure_command(const std::string& file, double platform_diameter_m, double density, unsigned sectors,
                     double inner, double outer, bool radial, bool json) {
-  if (!(platform_diameter_m > 0.0)) throw SpecError("--platform-diameter-m", "--platform-diameter-m must be > 0");
-  if (!(inner >= 0.0 && inner < outer && outer <= 1.0)) {
-    throw SpecError("--inner-fraction", "need 0 <= --inner-fraction < --outer-fraction <= 1");
+  // The ranges of the spec fields these options stand for (repose.platform_diameter_m,
+  // the particle material's density_kg_m3, repose.measurement.*).
+  using snowpile::jobs::check_range;
+  check_range("--platform-diameter-m", platform_diameter_m, snowpile::jobs::kPlatformDiameter);
+  check_range("--particle-density-kg-m3", density, snowpile::jobs::kDensity);
+  check_range("--sectors", sectors, snowpile::jobs::kSectors);
+  check_range("--inner-fraction", inner, snowpile::jobs::kStartFraction);
+  check_range("--outer-fraction", outer, snowpile::jobs::kFraction);
+  if (inner >= outer) {
+    char text[128];
+    std::snprintf(text, sizeof text, "--inner-fraction = %g must be below --outer-fraction = %g", inner, outer);
+    throw SpecError("--inner-fraction", text);
   }
   std::vector<snowpile::dem::PileSphere> all;
   try {

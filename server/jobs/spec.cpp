@@ -9,6 +9,7 @@
 #include "server/dem/contact/effective.h"
 #include "server/dem/contact/hertz_normal.h"
 #include "server/dem/timestep.h"
+#include "server/jobs/ranges.h"
 
 namespace snowpile::jobs {
 
@@ -22,12 +23,6 @@ constexpr double kSlidingFriction = 0.1;
 constexpr double kRollingFriction = 0.1;
 constexpr double kFreeFall30mmSpeed = 0.767;  // sqrt(2 g 0.03 m): the thesis's 30 mm fall
 
-struct Range {
-  double lo, hi;
-  bool lo_open, hi_open;
-  const char* unit;
-};
-
 std::string fmt(double v) {
   std::ostringstream s;
   s.precision(6);
@@ -35,7 +30,9 @@ std::string fmt(double v) {
   return s.str();
 }
 
-void check(const std::string& path, double value, const Range& r) {
+}  // namespace
+
+void check_range(const std::string& path, double value, const Range& r) {
   const bool ok = std::isfinite(value) && (r.lo_open ? value > r.lo : value >= r.lo) &&
                   (r.hi_open ? value < r.hi : value <= r.hi);
   if (ok) return;
@@ -45,44 +42,7 @@ void check(const std::string& path, double value, const Range& r) {
   throw SpecError(path, text);
 }
 
-// Every range in one table, by field name.
-const Range kRadius{1e-6, 0.05, true, false, "m"};
-const Range kSpeed{0.0, 100.0, true, false, "m/s"};
-const Range kSignedSpeed{-100.0, 100.0, false, false, "m/s"};
-const Range kAngularSpeed{-1e5, 1e5, false, false, "rad/s"};
-const Range kAdhesion{0.0, 10.0, false, false, "J/m^2"};
-const Range kRestitution{0.0, 1.0, true, false, ""};
-const Range kFriction{0.0, 10.0, false, false, ""};
-const Range kYoungs{1e3, 1e13, false, false, "Pa"};
-const Range kPoisson{0.0, 0.5, true, true, ""};
-const Range kDensity{1.0, 1e5, false, false, "kg/m^3"};
-const Range kStepFraction{0.0, 1.0, true, false, "of the Rayleigh step"};
-const Range kStepsPerContact{1.0, 1e4, false, false, "steps"};
-const Range kModulusScale{1e-6, 1.0, false, false, ""};
-const Range kOverlapRatio{0.0, 0.5, true, false, "of a radius"};
-const Range kThreads{0.0, 256.0, false, false, ""};
-const Range kGravity{0.0, 1000.0, false, false, "m/s^2"};
-const Range kMaxTime{0.0, 100.0, true, false, "s"};
-const Range kDampingRatio{0.0, 10.0, false, false, ""};
-const Range kSeparation{1e-12, 1e-6, true, false, "m"};
-const Range kPreload{0.0, 1e3, true, false, "N"};
-const Range kPullSpeed{0.0, 10.0, true, false, "m/s"};
-const Range kCurvePoints{2.0, 1e5, false, false, ""};
-const Range kFallHeight{0.0, 1.0, true, false, "m"};
-const Range kPlatformDiameter{1e-4, 0.5, true, false, "m"};
-const Range kRate{0.0, 1e7, false, false, "1/s"};
-const Range kCheckInterval{0.0, 10.0, true, false, "s"};
-const Range kChecks{1.0, 1000.0, false, false, ""};
-const Range kFraction{0.0, 1.0, true, false, ""};
-const Range kWindow{0.0, 100.0, true, false, "s"};
-const Range kSettle{0.0, 100.0, false, false, "s"};
-const Range kSectors{1.0, 360.0, false, false, ""};
-const Range kBinWidth{0.0, 0.1, false, false, "m"};
-const Range kCube{0.0, 0.5, true, false, "m"};
-const Range kRestingSpeed{0.0, 100.0, true, false, "m/s"};
-const Range kFrameInterval{0.0, 100.0, false, false, "s"};
-const Range kPlatformGrainRadius{0.0, 0.05, false, false, "m"};
-const Range kReposeMaxTime{0.0, 100.0, true, false, "s"};
+namespace {
 
 // Thesis table 3.1 (radii) and table 3.4 (creation rates, 50,000 /s in all).
 struct ThesisType {
@@ -130,30 +90,30 @@ void default_numerics(v1::Numerics& n) {
 }
 
 void check_material(const std::string& path, const v1::Material& m) {
-  check(path + ".youngs_modulus_pa", m.youngs_modulus_pa(), kYoungs);
-  check(path + ".poisson_ratio", m.poisson_ratio(), kPoisson);
-  check(path + ".density_kg_m3", m.density_kg_m3(), kDensity);
+  check_range(path + ".youngs_modulus_pa", m.youngs_modulus_pa(), kYoungs);
+  check_range(path + ".poisson_ratio", m.poisson_ratio(), kPoisson);
+  check_range(path + ".density_kg_m3", m.density_kg_m3(), kDensity);
 }
 
 void check_contact(const std::string& path, const v1::ContactModel& c) {
-  check(path + ".epsd_damping_ratio", c.epsd_damping_ratio(), kDampingRatio);
-  check(path + ".tabor_separation_m", c.tabor_separation_m(), kSeparation);
+  check_range(path + ".epsd_damping_ratio", c.epsd_damping_ratio(), kDampingRatio);
+  check_range(path + ".tabor_separation_m", c.tabor_separation_m(), kSeparation);
   // The SDS spring must exist when SDS rolls; otherwise 0 (unused) is fine.
   const bool sds = c.rolling() == v1::ROLLING_SDS;
-  check(path + ".sds_rolling_stiffness_n_m", c.sds_rolling_stiffness_n_m(),
+  check_range(path + ".sds_rolling_stiffness_n_m", c.sds_rolling_stiffness_n_m(),
         {0.0, 1e9, sds, false, sds ? "N/m (needed by rolling = ROLLING_SDS)" : "N/m"});
-  check(path + ".sds_rolling_damping_n_s_m", c.sds_rolling_damping_n_s_m(), {0.0, 1e3, false, false, "N s/m"});
+  check_range(path + ".sds_rolling_damping_n_s_m", c.sds_rolling_damping_n_s_m(), {0.0, 1e3, false, false, "N s/m"});
 }
 
 void check_numerics(const std::string& path, const v1::Numerics& n) {
-  check(path + ".time_step_fraction", n.time_step_fraction(), kStepFraction);
-  check(path + ".min_steps_per_contact", n.min_steps_per_contact(), kStepsPerContact);
-  check(path + ".youngs_modulus_scale", n.youngs_modulus_scale(), kModulusScale);
-  check(path + ".max_overlap_ratio", n.max_overlap_ratio(), kOverlapRatio);
-  check(path + ".threads", n.threads(), kThreads);
-  check(path + ".adaptive_time_step_fraction", n.adaptive_time_step_fraction(), {0.0, 1.0, false, false, "of the Rayleigh step"});
-  check(path + ".adaptive_coordination", n.adaptive_coordination(), {0.0, 12.0, true, false, "contacts per particle"});
-  check(path + ".reorder_interval_builds", n.reorder_interval_builds(), {0.0, 1e6, false, false, "neighbor-list builds (0: never)"});
+  check_range(path + ".time_step_fraction", n.time_step_fraction(), kStepFraction);
+  check_range(path + ".min_steps_per_contact", n.min_steps_per_contact(), kStepsPerContact);
+  check_range(path + ".youngs_modulus_scale", n.youngs_modulus_scale(), kModulusScale);
+  check_range(path + ".max_overlap_ratio", n.max_overlap_ratio(), kOverlapRatio);
+  check_range(path + ".threads", n.threads(), kThreads);
+  check_range(path + ".adaptive_time_step_fraction", n.adaptive_time_step_fraction(), {0.0, 1.0, false, false, "of the Rayleigh step"});
+  check_range(path + ".adaptive_coordination", n.adaptive_coordination(), {0.0, 12.0, true, false, "contacts per particle"});
+  check_range(path + ".reorder_interval_builds", n.reorder_interval_builds(), {0.0, 1e6, false, false, "neighbor-list builds (0: never)"});
   if (n.adaptive_time_step_fraction() > 0.0 && n.adaptive_time_step_fraction() < n.time_step_fraction()) {
     throw SpecError(path + ".adaptive_time_step_fraction",
                     path + ".adaptive_time_step_fraction = " + fmt(n.adaptive_time_step_fraction()) +
@@ -439,15 +399,15 @@ void repose_defaults(v1::ReposeScene& t) {
 
 void validate_repose(const v1::ReposeScene& t) {
   const std::string p = "repose";
-  check(p + ".fall_height_m", t.fall_height_m(), kFallHeight);
-  check(p + ".platform_diameter_m", t.platform_diameter_m(), kPlatformDiameter);
-  check(p + ".platform_thickness_m", t.platform_thickness_m(), kPlatformDiameter);
-  check(p + ".hopper_side_m", t.hopper_side_m(), kPlatformDiameter);
+  check_range(p + ".fall_height_m", t.fall_height_m(), kFallHeight);
+  check_range(p + ".platform_diameter_m", t.platform_diameter_m(), kPlatformDiameter);
+  check_range(p + ".platform_thickness_m", t.platform_thickness_m(), kPlatformDiameter);
+  check_range(p + ".hopper_side_m", t.hopper_side_m(), kPlatformDiameter);
   double r_max = 0.0, rate = 0.0;
   for (int i = 0; i < t.particle_types_size(); ++i) {
     const std::string q = p + ".particle_types[" + std::to_string(i) + "]";
-    check(q + ".radius_m", t.particle_types(i).radius_m(), kRadius);
-    check(q + ".creation_rate_per_s", t.particle_types(i).creation_rate_per_s(), kRate);
+    check_range(q + ".radius_m", t.particle_types(i).radius_m(), kRadius);
+    check_range(q + ".creation_rate_per_s", t.particle_types(i).creation_rate_per_s(), kRate);
     r_max = std::max(r_max, t.particle_types(i).radius_m());
     rate += t.particle_types(i).creation_rate_per_s();
   }
@@ -476,37 +436,37 @@ void validate_repose(const v1::ReposeScene& t) {
     };
     if (!known(in.material_a())) throw SpecError(q + ".material_a", q + ".material_a = '" + in.material_a() + "' names no material of the scene");
     if (!known(in.material_b())) throw SpecError(q + ".material_b", q + ".material_b = '" + in.material_b() + "' names no material of the scene");
-    check(q + ".work_of_adhesion_j_m2", in.work_of_adhesion_j_m2(), kAdhesion);
-    check(q + ".sliding_friction", in.sliding_friction(), kFriction);
-    check(q + ".rolling_friction", in.rolling_friction(), kFriction);
-    if (in.has_restitution()) check(q + ".restitution", in.restitution(), kRestitution);
+    check_range(q + ".work_of_adhesion_j_m2", in.work_of_adhesion_j_m2(), kAdhesion);
+    check_range(q + ".sliding_friction", in.sliding_friction(), kFriction);
+    check_range(q + ".rolling_friction", in.rolling_friction(), kFriction);
+    if (in.has_restitution()) check_range(q + ".restitution", in.restitution(), kRestitution);
   }
   check_contact(p + ".contact", t.contact());
   check_numerics(p + ".numerics", t.numerics());
-  check(p + ".freezing.check_interval_s", t.freezing().check_interval_s(), kCheckInterval);
-  check(p + ".freezing.checks", t.freezing().checks(), kChecks);
-  check(p + ".freezing.displacement_fraction", t.freezing().displacement_fraction(), kFraction);
-  check(p + ".stop.max_time_s", t.stop().max_time_s(), kReposeMaxTime);
-  check(p + ".stop.mass_window_s", t.stop().mass_window_s(), kWindow);
-  check(p + ".stop.mass_change_fraction", t.stop().mass_change_fraction(), kFraction);
-  check(p + ".stop.settle_time_s", t.stop().settle_time_s(), kSettle);
-  check(p + ".stop.settle_speed_m_s", t.stop().settle_speed_m_s(), kRestingSpeed);
-  check(p + ".measurement.sectors", t.measurement().sectors(), kSectors);
-  check(p + ".measurement.inner_fraction", t.measurement().inner_fraction(), {0.0, 1.0, false, true, ""});
-  check(p + ".measurement.outer_fraction", t.measurement().outer_fraction(), kFraction);
+  check_range(p + ".freezing.check_interval_s", t.freezing().check_interval_s(), kCheckInterval);
+  check_range(p + ".freezing.checks", t.freezing().checks(), kChecks);
+  check_range(p + ".freezing.displacement_fraction", t.freezing().displacement_fraction(), kFraction);
+  check_range(p + ".stop.max_time_s", t.stop().max_time_s(), kReposeMaxTime);
+  check_range(p + ".stop.mass_window_s", t.stop().mass_window_s(), kWindow);
+  check_range(p + ".stop.mass_change_fraction", t.stop().mass_change_fraction(), kFraction);
+  check_range(p + ".stop.settle_time_s", t.stop().settle_time_s(), kSettle);
+  check_range(p + ".stop.settle_speed_m_s", t.stop().settle_speed_m_s(), kRestingSpeed);
+  check_range(p + ".measurement.sectors", t.measurement().sectors(), kSectors);
+  check_range(p + ".measurement.inner_fraction", t.measurement().inner_fraction(), kStartFraction);
+  check_range(p + ".measurement.outer_fraction", t.measurement().outer_fraction(), kFraction);
   if (t.measurement().inner_fraction() >= t.measurement().outer_fraction()) {
     throw SpecError(p + ".measurement.inner_fraction", "repose.measurement.inner_fraction must be below outer_fraction");
   }
-  check(p + ".measurement.low_fraction", t.measurement().low_fraction(), {0.0, 1.0, false, true, ""});
-  check(p + ".measurement.high_fraction", t.measurement().high_fraction(), kFraction);
+  check_range(p + ".measurement.low_fraction", t.measurement().low_fraction(), kStartFraction);
+  check_range(p + ".measurement.high_fraction", t.measurement().high_fraction(), kFraction);
   if (t.measurement().low_fraction() >= t.measurement().high_fraction()) {
     throw SpecError(p + ".measurement.low_fraction", "repose.measurement.low_fraction must be below high_fraction");
   }
-  check(p + ".measurement.bin_width_m", t.measurement().bin_width_m(), kBinWidth);
-  check(p + ".measurement.density_cube_m", t.measurement().density_cube_m(), kCube);
-  check(p + ".measurement.resting_speed_m_s", t.measurement().resting_speed_m_s(), kRestingSpeed);
-  check(p + ".frame_interval_s", t.frame_interval_s(), kFrameInterval);
-  check(p + ".platform_grain_radius_m", t.platform_grain_radius_m(), kPlatformGrainRadius);
+  check_range(p + ".measurement.bin_width_m", t.measurement().bin_width_m(), kBinWidth);
+  check_range(p + ".measurement.density_cube_m", t.measurement().density_cube_m(), kCube);
+  check_range(p + ".measurement.resting_speed_m_s", t.measurement().resting_speed_m_s(), kRestingSpeed);
+  check_range(p + ".frame_interval_s", t.frame_interval_s(), kFrameInterval);
+  check_range(p + ".platform_grain_radius_m", t.platform_grain_radius_m(), kPlatformGrainRadius);
   if (t.platform_grain_radius_m() > 0.0 &&
       (t.platform_grain_radius_m() < 1e-6 || 4.0 * t.platform_grain_radius_m() > t.platform_diameter_m())) {
     throw SpecError(p + ".platform_grain_radius_m",
@@ -554,21 +514,21 @@ void validate(const v1::JobSpec& spec) {
   if (spec.has_impact()) {
     const auto& t = spec.impact();
     const std::string p = "impact";
-    check(p + ".radius_m", t.radius_m(), kRadius);
-    check(p + ".target_radius_m", t.target_radius_m(), kRadius);
-    check(p + ".normal_speed_m_s", t.normal_speed_m_s(), kSpeed);
-    check(p + ".tangential_speed_m_s", t.tangential_speed_m_s(), kSignedSpeed);
-    check(p + ".angular_speed_rad_s", t.angular_speed_rad_s(), kAngularSpeed);
-    check(p + ".work_of_adhesion_j_m2", t.work_of_adhesion_j_m2(), kAdhesion);
-    if (t.has_restitution()) check(p + ".restitution", t.restitution(), kRestitution);
-    check(p + ".sliding_friction", t.sliding_friction(), kFriction);
-    check(p + ".rolling_friction", t.rolling_friction(), kFriction);
+    check_range(p + ".radius_m", t.radius_m(), kRadius);
+    check_range(p + ".target_radius_m", t.target_radius_m(), kRadius);
+    check_range(p + ".normal_speed_m_s", t.normal_speed_m_s(), kSpeed);
+    check_range(p + ".tangential_speed_m_s", t.tangential_speed_m_s(), kSignedSpeed);
+    check_range(p + ".angular_speed_rad_s", t.angular_speed_rad_s(), kAngularSpeed);
+    check_range(p + ".work_of_adhesion_j_m2", t.work_of_adhesion_j_m2(), kAdhesion);
+    if (t.has_restitution()) check_range(p + ".restitution", t.restitution(), kRestitution);
+    check_range(p + ".sliding_friction", t.sliding_friction(), kFriction);
+    check_range(p + ".rolling_friction", t.rolling_friction(), kFriction);
     check_material(p + ".particle_material", t.particle_material());
     check_material(p + ".wall_material", t.wall_material());
     check_contact(p + ".contact", t.contact());
     check_numerics(p + ".numerics", t.numerics());
-    check(p + ".gravity_m_s2", t.gravity_m_s2(), kGravity);
-    if (t.has_max_time_s()) check(p + ".max_time_s", t.max_time_s(), kMaxTime);
+    check_range(p + ".gravity_m_s2", t.gravity_m_s2(), kGravity);
+    if (t.has_max_time_s()) check_range(p + ".max_time_s", t.max_time_s(), kMaxTime);
     if (t.shape() == v1::SHAPE_CLUMP3 && t.target() == v1::TARGET_SPHERE) {
       throw SpecError(p + ".shape", "impact.shape = SHAPE_CLUMP3 is supported against TARGET_WALL only");
     }
@@ -578,16 +538,16 @@ void validate(const v1::JobSpec& spec) {
   } else if (spec.has_pulloff()) {
     const auto& t = spec.pulloff();
     const std::string p = "pulloff";
-    check(p + ".radius_m", t.radius_m(), kRadius);
-    check(p + ".preload_n", t.preload_n(), kPreload);
-    check(p + ".pull_speed_m_s", t.pull_speed_m_s(), kPullSpeed);
-    check(p + ".work_of_adhesion_j_m2", t.work_of_adhesion_j_m2(), kAdhesion);
-    check(p + ".restitution", t.restitution(), kRestitution);
+    check_range(p + ".radius_m", t.radius_m(), kRadius);
+    check_range(p + ".preload_n", t.preload_n(), kPreload);
+    check_range(p + ".pull_speed_m_s", t.pull_speed_m_s(), kPullSpeed);
+    check_range(p + ".work_of_adhesion_j_m2", t.work_of_adhesion_j_m2(), kAdhesion);
+    check_range(p + ".restitution", t.restitution(), kRestitution);
     check_material(p + ".particle_material", t.particle_material());
     check_material(p + ".wall_material", t.wall_material());
     check_contact(p + ".contact", t.contact());
     check_numerics(p + ".numerics", t.numerics());
-    check(p + ".curve_points", t.curve_points(), kCurvePoints);
+    check_range(p + ".curve_points", t.curve_points(), kCurvePoints);
     if (t.contact().adhesion() == v1::ADHESION_NONE || t.work_of_adhesion_j_m2() <= 0.0) {
       throw SpecError(p + ".work_of_adhesion_j_m2",
                       "a pull-off test needs adhesion: pulloff.work_of_adhesion_j_m2 must be > 0 and "

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# `snowpile measure` on a particle file: a cone of known slope reads its angle, and
+# each option out of its spec field's range exits 2 naming the option and the range.
+# usage: cli_measure_test.sh SNOWPILE
+set -euo pipefail
+cli=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+check() {  # check NAME CONDITION...
+  local name=$1; shift
+  if "$@"; then echo "ok: $name"; else echo "FAILED: $name"; failures=$((failures + 1)); fi
+}
+
+# A cone of 100 µm spheres, 45° flanks (height = 4 mm - radius), on the 25 mm platform.
+python3 - "$tmp/cone.csv" <<'PY'
+import math, sys
+r = 1e-4
+with open(sys.argv[1], "w") as f:
+    f.write("x,y,z,radius\n")
+    for i in range(-40, 41):
+        for j in range(-40, 41):
+            x, y = 2 * r * i, 2 * r * j
+            top = 4e-3 - math.hypot(x, y)
+            z = r
+            while z <= top:
+                f.write(f"{x},{y},{z},{r}\n")
+                z += 2 * r
+PY
+out=$("$cli" measure "$tmp/cone.csv" --json)
+check "a 45-degree cone reads 45 +- 1 degree" python3 -c "
+import json, sys
+a = json.loads(sys.argv[1])['angle_of_repose_deg']
+sys.exit(0 if abs(a - 45.0) < 1.0 else 1)" "$out"
+
+refused() {  # refused OPTION VALUE EXPECTED-MESSAGE
+  local rc=0
+  "$cli" measure "$tmp/cone.csv" "$1" "$2" > /dev/null 2> "$tmp/err" || rc=$?
+  check "$1 $2: exit 2, '$3'" bash -c "test $rc -eq 2 && grep -qF -- '$3' '$tmp/err'"
+}
+refused --platform-diameter-m -1 "--platform-diameter-m = -1 is out of range: allowed (0.0001, 0.5] m"
+refused --platform-diameter-m nan "--platform-diameter-m = nan is out of range: allowed (0.0001, 0.5] m"
+refused --sectors 0 "--sectors = 0 is out of range: allowed [1, 360]"
+refused --particle-density-kg-m3 0 "--particle-density-kg-m3 = 0 is out of range: allowed [1, 100000] kg/m^3"
+refused --inner-fraction 1 "--inner-fraction = 1 is out of range: allowed [0, 1)"
+refused --outer-fraction 0 "--outer-fraction = 0 is out of range: allowed (0, 1]"
+refused --inner-fraction 0.95 "--inner-fraction = 0.95 must be below --outer-fraction = 0.9"
+[[ $failures -eq 0 ]] || { echo "$failures check(s) failed"; exit 1; }
