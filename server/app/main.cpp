@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -51,6 +52,17 @@ bool is_loopback(const std::string& listen) {
   return inet_pton(AF_INET6, host.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
 }
 
+// The port of an address:port, as typed: gRPC took 127.0.0.1:99999 as port 34463
+// (99999 - 65536) and listened there.
+bool port_in_range(const std::string& listen) {
+  const auto colon = listen.rfind(':');
+  if (colon == std::string::npos) return false;
+  const std::string port = listen.substr(colon + 1);
+  int value = -1;
+  const auto [end, error] = std::from_chars(port.data(), port.data() + port.size(), value);
+  return error == std::errc() && end == port.data() + port.size() && value >= 0 && value <= 65535;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,7 +87,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 86400.0));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;  // bad input exits 2, as the CLI's does
+  }
+  if (!port_in_range(listen)) {
+    std::fprintf(stderr, "snowpiled: --listen %s: the port must be a whole number in [0, 65535] (0: any free one)\n",
+                 listen.c_str());
+    return 2;
+  }
 
   try {
     if (db_path.empty()) {

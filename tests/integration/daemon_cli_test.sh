@@ -37,6 +37,17 @@ wait_state() {  # wait_state ID STATE SECONDS
   return 1
 }
 
+# Bad daemon options exit 2 before anything listens; gRPC itself would take port
+# 99999 as 34463.
+set +e
+"$daemon" --listen 127.0.0.1:99999 --db "$tmp/refused.db" > /dev/null 2> "$tmp/port.err"; port_rc=$?
+"$daemon" --workers 0 --db "$tmp/refused.db" > /dev/null 2> "$tmp/workers.err"; workers_rc=$?
+set -e
+check "daemon: a port past 65535 exits 2, naming the range" bash -c \
+  "test $port_rc -eq 2 && grep -qF 'the port must be a whole number in [0, 65535]' '$tmp/port.err'"
+check "daemon: --workers 0 exits 2, naming the range" bash -c \
+  "test $workers_rc -eq 2 && grep -qF 'not in range 1 to 256' '$tmp/workers.err'"
+
 start_daemon
 echo "daemon at $SNOWPILE_SERVER"
 
