@@ -34,7 +34,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.05, 60.0));
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;  // bad input exits 2, as snowpile's and snowpiled's do
+  }
 
   spdlog::register_logger(std::make_shared<spdlog::logger>("web", std::make_shared<spdlog::sinks::stderr_color_sink_mt>()));
   spdlog::set_level(spdlog::level::from_str(log_level));
