@@ -168,6 +168,20 @@ grpc::Status SnowpileService::ListJobs(grpc::ServerContext* context, const v1::L
     return {grpc::StatusCode::INVALID_ARGUMENT, "page_size = " + std::to_string(request->page_size()) +
                                                     " is out of range: allowed [0, 10000] (0: 100)"};
   }
+  // The kinds are the JobSpec's oneof: a typo would list no jobs and say nothing.
+  if (!request->kind().empty()) {
+    const auto* kinds = v1::JobSpec::descriptor()->FindOneofByName("kind");
+    std::string names;
+    bool known = false;
+    for (int k = 0; k < kinds->field_count(); ++k) {
+      known = known || kinds->field(k)->name() == request->kind();
+      names += (k ? ", " : "") + kinds->field(k)->name();
+    }
+    if (!known) {
+      return {grpc::StatusCode::INVALID_ARGUMENT,
+              "kind = '" + request->kind() + "' is not a job kind: allowed " + names + " (empty: any)"};
+    }
+  }
   store::JobFilter f;
   f.limit = request->page_size() == 0 ? 100 : request->page_size();
   f.after_id = request->page_after_id();

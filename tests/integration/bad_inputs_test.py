@@ -85,8 +85,17 @@ def main():
         extra.append(("a 2 MiB request", "name of 2 MiB", "OK", ""))
     except grpc.RpcError as e:
         extra.append(("a 2 MiB request", "name of 2 MiB", e.code().name, e.details()))
+    for what, request in [("a job list of a kind that is none", svc.ListJobsRequest(kind="repos")),
+                          ("a job list page of 20,000", svc.ListJobsRequest(page_size=20000))]:
+        try:
+            stub.ListJobs(request, timeout=30)
+            extra.append((what, f"ListJobs({str(request).strip()})", "OK", ""))
+        except grpc.RpcError as e:
+            extra.append((what, f"ListJobs({str(request).strip()})", e.code().name, e.details()))
     want = {"sweep of 12,000 jobs": (TOO_BIG, "allowed [1, 10000]"), "sweep axis on a missing field": (INVALID, "impact.no_such_field"),
-            "a 2 MiB request": (TOO_BIG, "")}
+            "a 2 MiB request": (TOO_BIG, ""),
+            "a job list of a kind that is none": (INVALID, "kind = 'repos' is not a job kind: allowed impact, pulloff, repose"),
+            "a job list page of 20,000": (INVALID, "page_size = 20000 is out of range: allowed [0, 10000]")}
     for what, _, code, message in extra:
         if code != want[what][0] or want[what][1] not in message:
             failures.append(f"{what}: got {code} '{message}'")
