@@ -9,6 +9,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -146,6 +147,15 @@ int run_command(const std::string& kind, const std::string& spec_file, const std
   if (print_spec) {
     std::printf("%s\n", snowpile::jobs::to_json(canonical, true).c_str());
     return kExitOk;
+  }
+  if (!output_dir.empty()) {
+    // Refused before the run, as bad input: the scene would fail its first step on it.
+    std::error_code error;
+    std::filesystem::create_directories(output_dir, error);
+    if (error || !std::filesystem::is_directory(output_dir)) {
+      throw SpecError("--output", "--output '" + output_dir + "' is not a folder and cannot be made one: " +
+                                      (error ? error.message() : "it is a file"));
+    }
   }
   snowpile::client::ProgressBar bar(stderr);
   snowpile::dem::RunControl control;

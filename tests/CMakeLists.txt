@@ -26,9 +26,9 @@ add_test(NAME DaemonCli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/dae
          $<TARGET_FILE:snowpiled> $<TARGET_FILE:snowpile>)
 set_tests_properties(DaemonCli PROPERTIES LABELS integration TIMEOUT 300 ENVIRONMENT OMP_NUM_THREADS=1)
 
-# `snowpile measure` on a particle file: a known cone, and its options' ranges.
-add_test(NAME CliMeasure COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_measure_test.sh $<TARGET_FILE:snowpile>)
-set_tests_properties(CliMeasure PROPERTIES LABELS integration TIMEOUT 60)
+# snowpile's local commands: `measure` on a known cone and its options' ranges, `run --output`.
+add_test(NAME CliLocal COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/cli_local_test.sh $<TARGET_FILE:snowpile>)
+set_tests_properties(CliLocal PROPERTIES LABELS integration TIMEOUT 60)
 
 # The dashboard in Debian's chromium, driven by playwright-core (deploy/setup.sh
 # runs `npm ci` in tests/web). Screenshots go to build/tests/web-artifacts/.

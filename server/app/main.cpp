@@ -106,6 +106,16 @@ int main(int argc, char** argv) {
     }
     if (output_root.empty()) output_root = (std::filesystem::path(db_path).parent_path() / "output").string();
     if (output_root == "none") output_root.clear();
+    if (!output_root.empty()) {
+      // Checked at start: otherwise every repose job would fail on its first step.
+      std::error_code error;
+      std::filesystem::create_directories(output_root, error);
+      if (error || !std::filesystem::is_directory(output_root)) {
+        std::fprintf(stderr, "snowpiled: --output-root %s is not a folder and cannot be made one: %s\n",
+                     output_root.c_str(), error ? error.message().c_str() : "it is a file");
+        return 2;
+      }
+    }
     if (log_file.empty()) log_file = (std::filesystem::path(db_path).parent_path() / "snowpiled.log").string();
     // One named logger per subsystem, all to stderr and the log file.
     std::vector<spdlog::sink_ptr> sinks{std::make_shared<spdlog::sinks::stderr_color_sink_mt>(),

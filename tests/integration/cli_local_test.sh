@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# `snowpile measure` on a particle file: a cone of known slope reads its angle, and
-# each option out of its spec field's range exits 2 naming the option and the range.
-# usage: cli_measure_test.sh SNOWPILE
+# snowpile's local commands. `snowpile measure` on a particle file: a cone of known
+# slope reads its angle, and each option out of its spec field's range exits 2 naming
+# the option and the range. `snowpile run --output` on a file exits 2 before running.
+# usage: cli_local_test.sh SNOWPILE
 set -euo pipefail
 cli=$1
 tmp=$(mktemp -d)
@@ -45,4 +46,9 @@ refused --particle-density-kg-m3 0 "--particle-density-kg-m3 = 0 is out of range
 refused --inner-fraction 1 "--inner-fraction = 1 is out of range: allowed [0, 1)"
 refused --outer-fraction 0 "--outer-fraction = 0 is out of range: allowed (0, 1]"
 refused --inner-fraction 0.95 "--inner-fraction = 0.95 must be below --outer-fraction = 0.9"
+touch "$tmp/a_file"
+rc=0
+"$cli" run impact --output "$tmp/a_file/out" > /dev/null 2> "$tmp/err" || rc=$?
+check "run --output under a file: exit 2 before the run, naming --output" bash -c \
+  "test $rc -eq 2 && grep -qF -- \"--output '$tmp/a_file/out' is not a folder and cannot be made one\" '$tmp/err'"
 [[ $failures -eq 0 ]] || { echo "$failures check(s) failed"; exit 1; }
