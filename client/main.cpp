@@ -4,12 +4,10 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
-#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -37,9 +35,7 @@ namespace pb = google::protobuf;
 CLI::Validator whole_number_in(int64_t lo, int64_t hi) {
   return CLI::Validator(
       [lo, hi](std::string& text) -> std::string {
-        int64_t value = 0;
-        const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-        if (error == std::errc() && end == text.data() + text.size() && value >= lo && value <= hi) return "";
+        if (snowpile::jobs::whole_number(text, lo, hi)) return "";
         return "'" + text + "' is not a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
       },
       "INT in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
@@ -148,14 +144,9 @@ int run_command(const std::string& kind, const std::string& spec_file, const std
     std::printf("%s\n", snowpile::jobs::to_json(canonical, true).c_str());
     return kExitOk;
   }
-  if (!output_dir.empty()) {
-    // Refused before the run, as bad input: the scene would fail its first step on it.
-    std::error_code error;
-    std::filesystem::create_directories(output_dir, error);
-    if (error || !std::filesystem::is_directory(output_dir)) {
-      throw SpecError("--output", "--output '" + output_dir + "' is not a folder and cannot be made one: " +
-                                      (error ? error.message() : "it is a file"));
-    }
+  // Refused before the run, as bad input: the scene would fail its first step on it.
+  if (const auto why = output_dir.empty() ? "" : snowpile::dem::make_output_folder(output_dir); !why.empty()) {
+    throw SpecError("--output", "--output " + why);
   }
   snowpile::client::ProgressBar bar(stderr);
   snowpile::dem::RunControl control;

@@ -15,7 +15,6 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
-#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -25,6 +24,8 @@
 #include <vector>
 
 #include "server/auth/token.h"
+#include "server/dem/io/particles_io.h"
+#include "server/jobs/field_path.h"
 #include "server/rpc/service.h"
 
 namespace {
@@ -56,11 +57,7 @@ bool is_loopback(const std::string& listen) {
 // (99999 - 65536) and listened there.
 bool port_in_range(const std::string& listen) {
   const auto colon = listen.rfind(':');
-  if (colon == std::string::npos) return false;
-  const std::string port = listen.substr(colon + 1);
-  int value = -1;
-  const auto [end, error] = std::from_chars(port.data(), port.data() + port.size(), value);
-  return error == std::errc() && end == port.data() + port.size() && value >= 0 && value <= 65535;
+  return colon != std::string::npos && snowpile::jobs::whole_number(listen.substr(colon + 1), 0, 65535).has_value();
 }
 
 }  // namespace
@@ -106,15 +103,10 @@ int main(int argc, char** argv) {
     }
     if (output_root.empty()) output_root = (std::filesystem::path(db_path).parent_path() / "output").string();
     if (output_root == "none") output_root.clear();
-    if (!output_root.empty()) {
-      // Checked at start: otherwise every repose job would fail on its first step.
-      std::error_code error;
-      std::filesystem::create_directories(output_root, error);
-      if (error || !std::filesystem::is_directory(output_root)) {
-        std::fprintf(stderr, "snowpiled: --output-root %s is not a folder and cannot be made one: %s\n",
-                     output_root.c_str(), error ? error.message().c_str() : "it is a file");
-        return 2;
-      }
+    // Checked at start: otherwise every repose job would fail on its first step.
+    if (const auto why = output_root.empty() ? "" : snowpile::dem::make_output_folder(output_root); !why.empty()) {
+      std::fprintf(stderr, "snowpiled: --output-root %s\n", why.c_str());
+      return 2;
     }
     if (log_file.empty()) log_file = (std::filesystem::path(db_path).parent_path() / "snowpiled.log").string();
     // One named logger per subsystem, all to stderr and the log file.

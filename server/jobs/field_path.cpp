@@ -221,6 +221,13 @@ std::string set_field(pb::Message& root, const std::string& path, const std::str
   return "field path '" + path + "': unsupported field type";
 }
 
+std::optional<int64_t> whole_number(const std::string& text, int64_t lo, int64_t hi) {
+  int64_t value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc() || end != text.data() + text.size() || value < lo || value > hi) return std::nullopt;
+  return value;
+}
+
 bool get_field(const pb::Message& root, const std::string& path, std::string& value, std::string& error) {
   std::vector<Segment> segs;
   if (!parse_path(path, segs, error)) return false;

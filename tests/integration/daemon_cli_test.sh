@@ -46,7 +46,7 @@ touch "$tmp/a_file"
 "$daemon" --listen 127.0.0.1:0 --output-root "$tmp/a_file" --db "$tmp/refused.db" > /dev/null 2> "$tmp/root.err"; root_rc=$?
 set -e
 check "daemon: an --output-root that is a file exits 2 at start" bash -c \
-  "test $root_rc -eq 2 && grep -qF -- '--output-root $tmp/a_file is not a folder' '$tmp/root.err'"
+  "test $root_rc -eq 2 && grep -qF -- \"--output-root '$tmp/a_file' is not a folder\" '$tmp/root.err'"
 check "daemon: a port past 65535 exits 2, naming the range" bash -c \
   "test $port_rc -eq 2 && grep -qF 'the port must be a whole number in [0, 65535]' '$tmp/port.err'"
 check "daemon: --workers 0 exits 2, naming the range" bash -c \

@@ -1,6 +1,7 @@
 #include "server/dem/io/particles_io.h"
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -23,6 +24,13 @@ Vec3 sphere_velocity(const Simulation& sim, size_t s) {
 }
 
 }  // namespace
+
+std::string make_output_folder(const std::string& path) {
+  std::error_code error;
+  std::filesystem::create_directories(path, error);
+  if (!error && std::filesystem::is_directory(path)) return "";
+  return "'" + path + "' is not a folder and cannot be made one: " + (error ? error.message() : "it is a file");
+}
 
 void write_vtp(const Simulation& sim, const std::string& path) {
   const auto& s = sim.spheres();

@@ -19,6 +19,10 @@ void write_csv(const Simulation& sim, const std::string& path);
 /// A ParaView collection of frames: (simulated time, file name relative to the .pvd).
 void write_pvd(const std::vector<std::pair<double, std::string>>& frames, const std::string& path);
 
+/// Makes the folder the particle files go to (and its parents). Returns an empty
+/// string, or why `path` is not a folder and cannot be made one.
+std::string make_output_folder(const std::string& path);
+
 /// Reads spheres from a CSV with columns x,y,z,radius (more columns are ignored)
 /// or from a .vtp written by write_vtp. Throws std::runtime_error naming the
 /// file and line on malformed input.

@@ -102,7 +102,9 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     write_vtp(sim, (std::filesystem::path(config.output_dir) / name).string());
     frames.emplace_back(sim.time_s(), name);
   };
-  if (!config.output_dir.empty()) std::filesystem::create_directories(config.output_dir);
+  if (!config.output_dir.empty()) {
+    if (const auto why = make_output_folder(config.output_dir); !why.empty()) throw std::runtime_error(why);
+  }
 
   StepLoop loop(sim, control, config.max_time_s);
   bool pouring = true;
