@@ -13,8 +13,10 @@
 # The daemon runs under `nice -n 19` (its autogroup too), so other work on the machine
 # goes first. The summary states the wall time of each daemon, the CPU time (half of it:
 # what two busy threads would have needed on an otherwise idle machine), what other work
-# took meanwhile and, once done, the run's own clock, which a resume continues from the
-# checkpoint's (the minutes lost after the last checkpoint are not counted twice).
+# took meanwhile, the cost a simulated ms and what the rest will take
+# (tests/bench/thesis_run.py, which also plots it) and, once done, the run's own clock,
+# which a resume continues from the checkpoint's (the minutes lost after the last
+# checkpoint are not counted twice).
 # Port: $SNOWPILE_THESIS_PORT (default 50071), loopback only.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/../.." && pwd)
@@ -46,43 +48,7 @@ mkdir -p "$dir/bin"
 cd "$dir"
 
 summarize() {
-  python3 - progress.log <<'EOF'
-import sys
-# One segment per daemon (a restart is a new pid).
-segments = {}
-for line in open(sys.argv[1]):
-    f = line.split()
-    fields = dict(x.split("=", 1) for x in f if "=" in x)
-    pid, cpu = fields.get("pid", ""), fields.get("cpu", "NA")
-    if not pid or cpu == "NA" or len(f) < 3 or f[2] == "None":
-        continue
-    t, sim, cpu = float(f[0]), float(f[2]), float(cpu)
-    busy = float(fields["busy"]) if "busy" in fields else None
-    s = segments.setdefault(pid, {"wall": 0.0, "t": t, "cpu": cpu, "sim": sim, "gaps": 0, "other": 0.0,
-                                  "busy": busy})
-    # A line more than two minutes after the last: the machine was paused or the
-    # logger stopped; that stretch is not counted as the run's.
-    if t - s["t"] <= 120:
-        s["wall"] += t - s["t"]
-        if busy is not None and s["busy"] is not None:
-            s["other"] += max(0.0, (busy - s["busy"]) - (cpu - s["cpu"]))
-    else:
-        s["gaps"] += 1
-    s.update(t=t, cpu=cpu, sim=sim, busy=busy)
-wall = sum(s["wall"] for s in segments.values())
-cpu = sum(s["cpu"] for s in segments.values())
-other = sum(s["other"] for s in segments.values())
-for pid, s in segments.items():
-    gaps = f", {s['gaps']} gaps over two minutes left out" if s["gaps"] else ""
-    print(f"daemon {pid}: {s['wall'] / 3600:.2f} h of wall time to {s['sim']:.4f} s simulated, "
-          f"{s['cpu'] / 3600:.2f} CPU h{gaps}")
-print(f"all: {wall / 3600:.2f} h of wall time (logged a minute apart: each daemon adds up to a minute), "
-      f"{cpu / 3600:.2f} CPU h; half the CPU time: {cpu / 7200:.2f} h")
-# Each second another process held a core, one of the run's two threads waited (the
-# other spins at the next barrier), so the run alone would have taken about that much less.
-print(f"other work on the machine meanwhile: {other / 3600:.2f} CPU h; "
-      f"the run alone: between {max(wall - other, 0.0) / 3600:.2f} and {wall / 3600:.2f} h")
-EOF
+  python3 "$here/tests/bench/thesis_run.py" progress.log
   [ -s result.json ] || return 0
   python3 - result.json <<'EOF'
 import json, sys
