@@ -11,10 +11,10 @@ ten minutes of one daemon. It is only read from the quiet spans, where the daemo
 held both cores: while other work holds one, a step's two threads wait for each
 other (the one that is ahead spins at the barrier), so a busy span's CPU seconds
 overstate the work. The rest of the run is projected from the quiet spans of the
-last --fit-span-s of simulated time, two ways: the cost held at its latest value
-(it has only grown so far, so the rest takes at least that), and a straight line
-fitted to those spans and carried on to the end (the cost's slope has itself grown
-over the run, so that may still fall short)."""
+last --fit-span-s of simulated time, two ways: the cost held at the median of the
+latest three quiet spans, and a straight line fitted to those spans and carried on
+to the end. Neighbouring quiet spans of about the same state read up to ±20% apart
+(the machine's spells), so the two figures span a likely range, not bounds."""
 import argparse
 import math
 import os
@@ -97,17 +97,17 @@ def fit_line(xs, ys):
 
 
 def project(span_list, now_s, end_s, fit_span_s=0.3, quiet_share=QUIET_SHARE):
-    """The CPU seconds left from now_s to end_s: held at the latest quiet span's cost,
-    and along the line fitted to the quiet spans of the last fit_span_s (the integral
+    """The CPU seconds left from now_s to end_s: held at the median cost of the latest
+    three quiet spans, and along the line fitted to the quiet spans of the last fit_span_s (the integral
     of a + b t from now_s to end_s). None when no quiet span is that recent."""
     quiet = [s for s in span_list if s["share"] >= quiet_share and (s["sim0"] + s["sim1"]) / 2 >= now_s - fit_span_s]
     if not quiet:
         return None
     left_ms = max(0.0, end_s - now_s) * 1000.0
-    latest = quiet[-1]["cpu_s_per_ms"]
+    latest = sorted(s["cpu_s_per_ms"] for s in quiet[-3:])[(len(quiet[-3:]) - 1) // 2]
     a, b = fit_line([(s["sim0"] + s["sim1"]) / 2 for s in quiet], [s["cpu_s_per_ms"] for s in quiet])
     # The line's cost a millisecond at t is a + b t; over [now, end] its mean is at the midpoint.
-    along_line = left_ms * max(latest, a + b * (now_s + end_s) / 2) if len(quiet) > 1 else left_ms * latest
+    along_line = left_ms * (a + b * (now_s + end_s) / 2) if len(quiet) > 1 else left_ms * latest
     return {"spans": len(quiet), "latest_cpu_s_per_ms": latest, "a": a, "b": b, "now_s": now_s, "end_s": end_s,
             "held_cpu_s": left_ms * latest, "line_cpu_s": along_line}
 
@@ -135,10 +135,10 @@ def summary_lines(rows, end_s, fit_span_s):
     if p is None:
         out.append(f"cost: no quiet span (the daemon on both cores) in the last {fit_span_s} s simulated, no projection")
         return out
-    out.append(f"cost: {p['latest_cpu_s_per_ms']:.1f} CPU s a simulated ms in the latest quiet span "
+    out.append(f"cost: {p['latest_cpu_s_per_ms']:.1f} CPU s a simulated ms, the median of the latest three quiet spans "
                f"({now['particles']} particles at {now['sim']:.4f} s); {p['spans']} quiet spans of the last "
                f"{fit_span_s} s fit {p['a']:.1f} + {p['b']:.1f}·t CPU s a ms")
-    lo, hi = p["held_cpu_s"] / 7200, p["line_cpu_s"] / 7200
+    lo, hi = sorted((p["held_cpu_s"] / 7200, p["line_cpu_s"] / 7200))
     out.append(f"to {end_s} s: {lo:.1f}-{hi:.1f} h more of two threads (the cost held, the line carried on), "
                f"{cpu / 7200 + lo:.1f}-{cpu / 7200 + hi:.1f} h in all")
     return out

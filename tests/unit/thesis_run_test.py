@@ -97,8 +97,8 @@ class ThesisRun(unittest.TestCase):
         self.assertAlmostEqual(p["a"], A, places=6)  # the busy span's inflated cost is not fitted
         self.assertAlmostEqual(p["b"], B, places=6)
         self.assertAlmostEqual(p["line_cpu_s"], cost(now, end), delta=1e-6 * cost(now, end))
-        last = tr.spans(self.rows)[-1]
-        self.assertAlmostEqual(p["held_cpu_s"], (end - now) * 1000.0 * (A + B * (last["sim0"] + last["sim1"]) / 2),
+        middle = tr.spans(self.rows)[-2]  # the cost grows here, so the median of the last three is the middle one
+        self.assertAlmostEqual(p["held_cpu_s"], (end - now) * 1000.0 * (A + B * (middle["sim0"] + middle["sim1"]) / 2),
                                places=3)
         self.assertLess(p["held_cpu_s"], p["line_cpu_s"])
 
