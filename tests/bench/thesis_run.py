@@ -104,12 +104,12 @@ def project(span_list, now_s, end_s, fit_span_s=0.3, quiet_share=QUIET_SHARE):
     if not quiet:
         return None
     left_ms = max(0.0, end_s - now_s) * 1000.0
-    latest = sorted(s["cpu_s_per_ms"] for s in quiet[-3:])[(len(quiet[-3:]) - 1) // 2]
+    held = sorted(s["cpu_s_per_ms"] for s in quiet[-3:])[(len(quiet[-3:]) - 1) // 2]
     a, b = fit_line([(s["sim0"] + s["sim1"]) / 2 for s in quiet], [s["cpu_s_per_ms"] for s in quiet])
     # The line's cost a millisecond at t is a + b t; over [now, end] its mean is at the midpoint.
-    along_line = left_ms * (a + b * (now_s + end_s) / 2) if len(quiet) > 1 else left_ms * latest
-    return {"spans": len(quiet), "latest_cpu_s_per_ms": latest, "a": a, "b": b, "now_s": now_s, "end_s": end_s,
-            "held_cpu_s": left_ms * latest, "line_cpu_s": along_line}
+    along_line = left_ms * (a + b * (now_s + end_s) / 2) if len(quiet) > 1 else left_ms * held
+    return {"spans": len(quiet), "held_cpu_s_per_ms": held, "a": a, "b": b, "now_s": now_s, "end_s": end_s,
+            "held_cpu_s": left_ms * held, "line_cpu_s": along_line}
 
 
 def summary_lines(rows, end_s, fit_span_s):
@@ -135,7 +135,7 @@ def summary_lines(rows, end_s, fit_span_s):
     if p is None:
         out.append(f"cost: no quiet span (the daemon on both cores) in the last {fit_span_s} s simulated, no projection")
         return out
-    out.append(f"cost: {p['latest_cpu_s_per_ms']:.1f} CPU s a simulated ms, the median of the latest three quiet spans "
+    out.append(f"cost: {p['held_cpu_s_per_ms']:.1f} CPU s a simulated ms, the median of the latest three quiet spans "
                f"({now['particles']} particles at {now['sim']:.4f} s); {p['spans']} quiet spans of the last "
                f"{fit_span_s} s fit {p['a']:.1f} + {p['b']:.1f}·t CPU s a ms")
     lo, hi = sorted((p["held_cpu_s"] / 7200, p["line_cpu_s"] / 7200))
@@ -183,8 +183,8 @@ def write_plot(rows, end_s, fit_span_s, path):
         x0 = p["now_s"] - fit_span_s
         out.append(f'<line x1="{sx(x0):.1f}" x2="{sx(end_s):.1f}" y1="{sy(p["a"] + p["b"] * x0):.1f}" '
                    f'y2="{sy(p["a"] + p["b"] * end_s):.1f}" stroke="#cf222e" stroke-dasharray="5 3"/>')
-        out.append(f'<line x1="{sx(p["now_s"]):.1f}" x2="{sx(end_s):.1f}" y1="{sy(p["latest_cpu_s_per_ms"]):.1f}" '
-                   f'y2="{sy(p["latest_cpu_s_per_ms"]):.1f}" stroke="#0969da" stroke-dasharray="2 3"/>')
+        out.append(f'<line x1="{sx(p["now_s"]):.1f}" x2="{sx(end_s):.1f}" y1="{sy(p["held_cpu_s_per_ms"]):.1f}" '
+                   f'y2="{sy(p["held_cpu_s_per_ms"]):.1f}" stroke="#0969da" stroke-dasharray="2 3"/>')
     out += [f'<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="none" stroke="#6a737d"/>',
             f'<text x="{left + pw / 2}" y="{height - 10}" text-anchor="middle">simulated time (s)</text>',
             f'<text x="16" y="{top + ph / 2}" text-anchor="middle" transform="rotate(-90 16 {top + ph / 2})">'
