@@ -209,7 +209,12 @@ def main():
     args = ap.parse_args()
     if not args.end_s > 0 or not args.fit_span_s > 0:
         ap.error("--end-s and --fit-span-s must be > 0 seconds")
-    rows = read_log(args.log)
+    try:
+        rows = read_log(args.log)
+    except OSError as e:
+        print(f"thesis_run.py: {args.log}: {e.strerror} (the log is DIR/progress.log of tests/bench/thesis_full.sh DIR)",
+              file=sys.stderr)
+        return 2
     if not rows:
         print(f"thesis_run.py: {args.log}: no line with a daemon's CPU time and a simulated time", file=sys.stderr)
         return 2
