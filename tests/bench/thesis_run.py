@@ -16,8 +16,8 @@ latest three quiet spans, and a straight line fitted to those spans and carried 
 to the end. Neighbouring quiet spans of about the same state read up to ±20% apart
 (the machine's spells), so the two figures span a likely range, not bounds."""
 import argparse
-import math
 import os
+import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -66,8 +66,8 @@ def daemons(rows):
 
 def spans(rows, lines=SPAN_LINES):
     """Consecutive stretches of one daemon, `lines` log lines long, without a gap:
-    the simulated time they cover, the particles at their end, the daemon's CPU
-    seconds a simulated millisecond and its CPU share (cores held) over the span."""
+    the simulated time they cover and its middle, the particles at their end, the
+    daemon's CPU seconds a simulated millisecond and its CPU share (cores held)."""
     out = []
     start = prev = None
     count = 0
@@ -80,36 +80,29 @@ def spans(rows, lines=SPAN_LINES):
         count += 1
         if count >= lines and r["sim"] > start["sim"]:
             d_cpu, d_wall = r["cpu"] - start["cpu"], r["t"] - start["t"]
-            out.append({"sim0": start["sim"], "sim1": r["sim"], "particles": r["particles"],
+            out.append({"sim0": start["sim"], "sim1": r["sim"], "mid": (start["sim"] + r["sim"]) / 2,
+                        "particles": r["particles"],
                         "cpu_s_per_ms": d_cpu / ((r["sim"] - start["sim"]) * 1000.0), "share": d_cpu / d_wall})
             start = r
             count = 0
     return out
 
 
-def fit_line(xs, ys):
-    """Least-squares a + b x."""
-    n = len(xs)
-    mx, my = sum(xs) / n, sum(ys) / n
-    sxx = sum((x - mx) ** 2 for x in xs)
-    b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else 0.0
-    return my - b * mx, b
-
-
-def project(span_list, now_s, end_s, fit_span_s=0.3, quiet_share=QUIET_SHARE):
+def project(span_list, now_s, end_s, fit_span_s=0.3):
     """The CPU seconds left from now_s to end_s: held at the median cost of the latest
     three quiet spans, and along the line fitted to the quiet spans of the last fit_span_s (the integral
     of a + b t from now_s to end_s). None when no quiet span is that recent."""
-    quiet = [s for s in span_list if s["share"] >= quiet_share and (s["sim0"] + s["sim1"]) / 2 >= now_s - fit_span_s]
+    quiet = [s for s in span_list if s["share"] >= QUIET_SHARE and s["mid"] >= now_s - fit_span_s]
     if not quiet:
         return None
     left_ms = max(0.0, end_s - now_s) * 1000.0
-    held = sorted(s["cpu_s_per_ms"] for s in quiet[-3:])[(len(quiet[-3:]) - 1) // 2]
-    a, b = fit_line([(s["sim0"] + s["sim1"]) / 2 for s in quiet], [s["cpu_s_per_ms"] for s in quiet])
+    held = statistics.median_low(s["cpu_s_per_ms"] for s in quiet[-3:])
+    a, b = held, 0.0
+    if len(quiet) > 1:
+        b, a = statistics.linear_regression([s["mid"] for s in quiet], [s["cpu_s_per_ms"] for s in quiet])
     # The line's cost a millisecond at t is a + b t; over [now, end] its mean is at the midpoint.
-    along_line = left_ms * (a + b * (now_s + end_s) / 2) if len(quiet) > 1 else left_ms * held
-    return {"spans": len(quiet), "held_cpu_s_per_ms": held, "a": a, "b": b, "now_s": now_s, "end_s": end_s,
-            "held_cpu_s": left_ms * held, "line_cpu_s": along_line}
+    return {"spans": len(quiet), "held_cpu_s_per_ms": held, "a": a, "b": b, "now_s": now_s,
+            "held_cpu_s": left_ms * held, "line_cpu_s": left_ms * (a + b * (now_s + end_s) / 2)}
 
 
 def summary_lines(rows, end_s, fit_span_s):
@@ -176,8 +169,7 @@ def write_plot(rows, end_s, fit_span_s, path):
                " ".join(f"{sx(r['sim']):.1f},{sn(r['particles']):.1f}" for r in rows) + '"/>')
     for s in span_list:
         quiet = s["share"] >= QUIET_SHARE
-        mid = (s["sim0"] + s["sim1"]) / 2
-        out.append(f'<circle cx="{sx(mid):.1f}" cy="{sy(s["cpu_s_per_ms"]):.1f}" r="{3 if quiet else 2.5}" '
+        out.append(f'<circle cx="{sx(s["mid"]):.1f}" cy="{sy(s["cpu_s_per_ms"]):.1f}" r="{3 if quiet else 2.5}" '
                    f'fill="{"#0969da" if quiet else "#afb8c1"}"/>')
     if p:
         x0 = p["now_s"] - fit_span_s

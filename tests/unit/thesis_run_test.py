@@ -3,7 +3,6 @@
 progress.log written here with a known cost: a + b t CPU seconds a simulated
 millisecond while the daemon holds both cores, half again as much over a span where
 other work holds one, a restart and a paused machine."""
-import importlib.util
 import os
 import sys
 import tempfile
@@ -12,9 +11,7 @@ import xml.etree.ElementTree as ET
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 sys.path.insert(0, os.path.join(ROOT, "tests", "bench"))
-spec = importlib.util.spec_from_file_location("thesis_run", os.path.join(ROOT, "tests", "bench", "thesis_run.py"))
-tr = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(tr)
+import thesis_run as tr  # noqa: E402
 SVG = "{http://www.w3.org/2000/svg}"
 A, B = 20.0, 100.0  # CPU s a simulated ms: 20 + 100 t
 
@@ -87,7 +84,7 @@ class ThesisRun(unittest.TestCase):
         self.assertEqual(len(quiet), 3 + 4 + 2)
         for s in quiet:
             self.assertAlmostEqual(s["share"], 2.0, places=6)
-            self.assertAlmostEqual(s["cpu_s_per_ms"], A + B * (s["sim0"] + s["sim1"]) / 2, places=6)
+            self.assertAlmostEqual(s["cpu_s_per_ms"], A + B * s["mid"], places=6)
         for s in spans:  # no span reaches across the restart or the pause
             self.assertLessEqual(s["sim1"] - s["sim0"], 0.02 + 1e-12)
 
@@ -98,7 +95,7 @@ class ThesisRun(unittest.TestCase):
         self.assertAlmostEqual(p["b"], B, places=6)
         self.assertAlmostEqual(p["line_cpu_s"], cost(now, end), delta=1e-6 * cost(now, end))
         middle = tr.spans(self.rows)[-2]  # the cost grows here, so the median of the last three is the middle one
-        self.assertAlmostEqual(p["held_cpu_s"], (end - now) * 1000.0 * (A + B * (middle["sim0"] + middle["sim1"]) / 2),
+        self.assertAlmostEqual(p["held_cpu_s"], (end - now) * 1000.0 * (A + B * middle["mid"]),
                                places=3)
         self.assertLess(p["held_cpu_s"], p["line_cpu_s"])
 
