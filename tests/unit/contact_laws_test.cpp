@@ -83,7 +83,7 @@ TEST(Jkr, RadiusInvertsTheOverlapToRoundOff) {
 }
 
 TEST(Jkr, WarmStartedRootEqualsTheClosedForm) {
-  // The contact loop starts Newton from the last step's root; from a nearby
+  // The contact loop starts Halley from the last step's root; from a nearby
   // overlap (a step), a far one (an impact) or no guess it must land on the
   // closed-form root, and below the end point it must find none.
   for (double d = -0.47; d < 1e4; d = d < 0.01 ? d + 0.01 : d * 1.3) {
@@ -270,6 +270,34 @@ TEST(PairModel, JkrFormsOnTouchOnly) {
   in.overlap_m = -1e-6;  // far past the end point
   EXPECT_FALSE(evaluate_contact(options, pair, in, state).in_contact);
   EXPECT_EQ(state.active, 0);
+}
+
+TEST(PairModel, JkrDashpotsAreEquations24And210AtTheJkrRadius) {
+  // The dashpots' sqrt(k m*) is taken from a0 (k grows as a = X^2 a0); it must be
+  // eqs. 2.4 and 2.10 with k_n = 2 E* a and k_t = 8 G* a at the contact's radius.
+  ContactOptions options;
+  options.restitution = RestitutionKind::kConstant;
+  const double g_eff = effective_shear_modulus(kE, kNu, kE, kNu);
+  const PairParams pair{kEeffIce, g_eff, 0.218, 0.5, 0.0, 0.5};
+  const double beta = Damping::beta(0.5);
+  const double unit = JkrAdhesion::overlap_unit_m({kEeffIce, 1.5e-4, 0.218});
+  for (double d : {-0.4, -0.1, 0.0, 0.7, 3.0, 40.0}) {
+    ContactInput in{Vec3::UnitZ(), d * unit, 1.5e-4, 1e-7, 3e-4, 3e-4, Vec3::Zero(), Vec3::Zero(), Vec3::Zero(),
+                    1e-15, 1e10, 1e-8};
+    ContactState still;
+    still.active = 1;
+    still.damping_beta = beta;
+    ContactState moving = still;
+    const auto at_rest = evaluate_contact(options, pair, in, still);
+    in.v_rel = Vec3(1e-4, 0.0, -1e-3);  // approaching, and sliding along x
+    const auto out = evaluate_contact(options, pair, in, moving);
+    ASSERT_TRUE(out.in_contact) << d;
+    const double a = out.contact_radius_m;
+    const double c_n = Damping::coefficient_n_s_m(beta, 2.0 * kEeffIce * a, in.m_eff_kg);
+    const double c_t = Damping::coefficient_n_s_m(beta, MindlinTangential::stiffness_n_m(g_eff, a), in.m_eff_kg);
+    EXPECT_NEAR(out.normal_force_n - at_rest.normal_force_n, c_n * 1e-3, 1e-12 * c_n * 1e-3) << d;
+    EXPECT_NEAR(out.force_on_i.x(), -c_t * 1e-4, 1e-12 * c_t * 1e-4) << d;
+  }
 }
 
 TEST(Drag, StokesLimitAndCoefficient) {

@@ -98,23 +98,37 @@ struct JkrAdhesion {
     return 0.5 * (s + std::sqrt(under > 0.0 ? under : 0.0));
   }
 
-  /// The same root by Newton on X^4 - X - Δ from `guess`, the root of the last
-  /// step: a resting or slowly moving contact settles in one or two divisions
-  /// instead of Cardano's cube and square roots (docs/performance.md). The quartic
-  /// is convex, so Newton from either side of the root converges to it; below
-  /// X = 0.75 (near the end point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes),
-  /// without a guess, or unsettled after six steps, the closed form answers.
+  /// The same root by Halley's method on f(X) = X^4 - X - Δ from `guess`, the root
+  /// of the last step: a contact settles in one or two divisions instead of
+  /// Cardano's cube and square roots (docs/performance.md). Halley's step,
+  /// h = 2 f f' / (2 f'^2 - f f''), leaves an error of about C h^3 with
+  /// C = f''^2 / (4 f'^2) - f''' / (6 f'), so the loop stops once that is below
+  /// round-off instead of taking one more step to see it. Newton's step, which
+  /// stopped only on a step under 1e-9 X, took three divisions on most contacts of
+  /// a pour (a step there moves X by about 1e-3). Below X = 0.75 (near the end
+  /// point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes), without a guess, or
+  /// unsettled after six steps, the closed form answers.
   static std::optional<double> dimensionless_root(double overlap, double guess) {
-    constexpr double kNewtonFloor = 0.75;
-    if (guess > kNewtonFloor && overlap > kEndPointOverlap) {
+    constexpr double kIterationFloor = 0.75;
+    constexpr double kRoundOff = 1e-16;
+    if (guess > kIterationFloor && overlap > kEndPointOverlap) {
       double x = guess;
       for (int i = 0; i < 6; ++i) {
         const double x2 = x * x;
-        const double dx = (x2 * x2 - x - overlap) / (4.0 * x2 * x - 1.0);
-        x -= dx;
-        // The error after a step is about 5 dx^2 here: below round-off.
-        if (std::abs(dx) <= 1e-9 * x) {
-          if (x > kNewtonFloor) return x;
+        const double x3 = x2 * x;
+        const double f = x2 * x2 - x - overlap;
+        const double slope = 4.0 * x3 - 1.0;  // f'
+        const double curvature = 12.0 * x2;   // f''
+        const double denominator = 2.0 * slope * slope - f * curvature;
+        // Far above the root Halley's denominator shrinks or turns; Newton's
+        // step, on a convex f, still comes down towards the root.
+        const double h = denominator > slope * slope ? 2.0 * f * slope / denominator : f / slope;
+        // C h^3 below kRoundOff X: with f''' = 24 X, 12 f'^2 C = 48 X (5 X^3 + 1) > 0,
+        // so the test needs no division.
+        const bool settled = std::abs(h * h * h) * 4.0 * (5.0 * x3 + 1.0) <= kRoundOff * slope * slope;
+        x -= h;
+        if (settled) {
+          if (x > kIterationFloor) return x;
           break;
         }
       }

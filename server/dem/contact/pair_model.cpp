@@ -36,6 +36,8 @@ struct NormalPart {
   double repulsive_n;   // the positive repulsive part (EDEM's friction cap)
   double stiffness_n_m; // 2 E* a
   double radius_m;      // contact radius a
+  double root_normal_stiffness_mass;      // sqrt(k_n m*), N s/m: the dashpots' eq. 2.4 / 2.10
+  double root_tangential_stiffness_mass;  // sqrt(k_t m*), k_t = 8 G* a (eq. 2.9)
 };
 
 // Returns false when the surfaces are not in contact (and clears the state's
@@ -53,6 +55,10 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
       state.jkr_overlap_per_unit = 1.0 / JkrAdhesion::overlap_unit_m(p, state.jkr_a0_m);
     }
     const double a0 = state.jkr_a0_m;
+    // a = X^2 a0, so sqrt(k m*) = X sqrt(k(a0) m*): these two square roots wait
+    // on a0 only, not on the root of eq. 2.16 below.
+    const double root_normal_a0 = std::sqrt(2.0 * pair.e_eff_pa * a0 * in.m_eff_kg);
+    const double root_tangential_a0 = std::sqrt(8.0 * pair.g_eff_pa * a0 * in.m_eff_kg);
     const double overlap = delta * state.jkr_overlap_per_unit;
     if (overlap < JkrAdhesion::detachment_overlap(options.jkr_detach)) return false;
     const auto x = JkrAdhesion::dimensionless_root(overlap, state.jkr_root);
@@ -64,6 +70,8 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
     out.repulsive_n = f.repulsive * f_unit;
     out.elastic_n = f.net * f_unit;
     out.stiffness_n_m = 2.0 * pair.e_eff_pa * out.radius_m;  // k_n = 2 E* a (DESIGN.md, physics notes)
+    out.root_normal_stiffness_mass = *x * root_normal_a0;
+    out.root_tangential_stiffness_mass = *x * root_tangential_a0;
     return true;
   }
   if (delta <= 0.0) return false;
@@ -71,6 +79,9 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
   out.repulsive_n = HertzNormal::force_at_radius_n(pair.e_eff_pa, out.radius_m, delta);
   out.stiffness_n_m = HertzNormal::stiffness_at_radius_n_m(pair.e_eff_pa, out.radius_m);
   out.elastic_n = out.repulsive_n;
+  out.root_normal_stiffness_mass = std::sqrt(out.stiffness_n_m * in.m_eff_kg);
+  out.root_tangential_stiffness_mass =
+      std::sqrt(MindlinTangential::stiffness_n_m(pair.g_eff_pa, out.radius_m) * in.m_eff_kg);
   if (options.adhesion == AdhesionKind::kDmt) {
     out.elastic_n -= DmtAdhesion::pulloff_force_n(in.r_eff_m, pair.work_of_adhesion_j_m2);
   }
@@ -96,7 +107,7 @@ ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& 
   out.contact_radius_m = n.radius_m;
 
   // Normal force with the damping of eq. 2.4.
-  const double c_n = Damping::coefficient_n_s_m(state.damping_beta, n.stiffness_n_m, in.m_eff_kg);
+  const double c_n = Damping::coefficient_from_root_n_s_m(state.damping_beta, n.root_normal_stiffness_mass);
   const double f_n = n.elastic_n - c_n * v_n;
   out.normal_force_n = f_n;
 
@@ -113,7 +124,7 @@ ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& 
   const Vec3 v_t = in.v_rel - v_n * in.normal;
   const Vec3 slip_t = in.slip_rel - in.slip_rel.dot(in.normal) * in.normal;
   const double k_t = MindlinTangential::stiffness_n_m(pair.g_eff_pa, n.radius_m);
-  const double c_t = Damping::coefficient_n_s_m(state.damping_beta, k_t, in.m_eff_kg);
+  const double c_t = Damping::coefficient_from_root_n_s_m(state.damping_beta, n.root_tangential_stiffness_mass);
   const double slide_n = pair.sliding_friction * cap_force;
   const Vec3 f_t =
       options.tangential_slip == TangentialSlipKind::kTotalForce
