@@ -1269,6 +1269,7 @@ void Simulation::step() {
   ++stats_.steps;
   stats_.simulated_time_s += dt;
   stats_.particle_steps += nb;
+  stats_.contact_steps += stats_.active_contacts;
   stats_.neighbor_builds = neighbors_.builds();
   if (config_.energy_check_interval_steps > 0 && stats_.steps % config_.energy_check_interval_steps == 0) {
     check_energy();

@@ -86,6 +86,7 @@ struct SimulationStats {
   double max_overlap_m = 0.0;
   double last_max_overlap_ratio = 0.0;  // in the last force evaluation
   uint64_t particle_steps = 0;
+  uint64_t contact_steps = 0;  // active contacts summed over the steps: the work a pile's contacts make
   uint64_t neighbor_builds = 0;
   uint32_t active_contacts = 0;  // in the last force evaluation
 };

@@ -50,6 +50,8 @@ void fill_stats(v1::RunStats& out, const dem::SimulationStats& s, double wall_ti
   out.set_resumed_from_s(-1.0);
   out.set_wall_time_s(wall_time_s);
   out.set_particle_steps_per_s(wall_time_s > 0.0 ? static_cast<double>(s.particle_steps) / wall_time_s : 0.0);
+  out.set_contact_steps(s.contact_steps);
+  out.set_contact_steps_per_s(wall_time_s > 0.0 ? static_cast<double>(s.contact_steps) / wall_time_s : 0.0);
   out.set_max_overlap_ratio(s.max_overlap_ratio);
   out.set_time_step_s(plan.time_step_s);
   out.set_rayleigh_time_step_s(plan.rayleigh_time_step_s);

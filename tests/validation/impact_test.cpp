@@ -61,6 +61,8 @@ TEST(HertzImpact, UndampedMatchesContactTimeOverlapAndRestitution) {
   EXPECT_NEAR(o.max_overlap_m, dmax, 0.01 * dmax);
   EXPECT_NEAR(o.normal_restitution, 1.0, 1e-3);
   EXPECT_FALSE(o.stuck);
+  // The run's contact-steps count the one contact once a step it lasts: t_c again.
+  EXPECT_NEAR(static_cast<double>(o.stats.contact_steps) * s.sim.time_step_s, tc, 0.01 * tc);
 }
 
 TEST(HertzImpact, DampedRestitutionIsTheInput) {

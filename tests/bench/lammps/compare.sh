@@ -44,8 +44,10 @@ run_snowpile() {  # label, extra sets...
   python3 - "$work/$label.json" "$label" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1])); s = r["stats"]; p = r["repose"]
+# ns a contact-step: the speed two draws of a seed share (docs/performance.md, twenty-seventh round).
 print(f"snowpile {sys.argv[2]}: wall {s['wall_time_s']:.1f} s, {int(s['steps'])} steps, "
-      f"{s['particle_steps_per_s'] / 1e6:.2f}M particle-steps/s, pour {p['pour_time_s']:.3f} s, "
+      f"{s['particle_steps_per_s'] / 1e6:.2f}M particle-steps/s, "
+      f"{1e9 / s['contact_steps_per_s']:.1f} ns a contact-step, pour {p['pour_time_s']:.3f} s, "
       f"angle {p['angle_of_repose_deg']:.1f} +- {p['angle_of_repose_std_deg']:.1f} deg, {int(p['pile_particle_count'])} grains")
 PY
 }
