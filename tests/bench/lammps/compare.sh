@@ -44,7 +44,7 @@ run_snowpile() {  # label, extra sets...
   python3 - "$work/$label.json" "$label" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1])); s = r["stats"]; p = r["repose"]
-# ns a contact-step: the speed two draws of a seed share (docs/performance.md, twenty-seventh round).
+# ns a contact-step: speed per unit of the draw's contact work (docs/performance.md, twenty-seventh round).
 print(f"snowpile {sys.argv[2]}: wall {s['wall_time_s']:.1f} s, {int(s['steps'])} steps, "
       f"{s['particle_steps_per_s'] / 1e6:.2f}M particle-steps/s, "
       f"{1e9 / s['contact_steps_per_s']:.1f} ns a contact-step, pour {p['pour_time_s']:.3f} s, "
