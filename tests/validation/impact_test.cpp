@@ -63,6 +63,9 @@ TEST(HertzImpact, UndampedMatchesContactTimeOverlapAndRestitution) {
   EXPECT_FALSE(o.stuck);
   // The run's contact-steps count the one contact once a step it lasts: t_c again.
   EXPECT_NEAR(static_cast<double>(o.stats.contact_steps) * s.sim.time_step_s, tc, 0.01 * tc);
+  // And the steps the scene saw it touch, to a step at either end.
+  EXPECT_NEAR(static_cast<double>(o.stats.contact_steps) * s.sim.time_step_s, o.contact_duration_s,
+              2.0 * s.sim.time_step_s);
 }
 
 TEST(HertzImpact, DampedRestitutionIsTheInput) {

@@ -103,11 +103,10 @@ struct JkrAdhesion {
   /// Cardano's cube and square roots (docs/performance.md). Halley's step,
   /// h = 2 f f' / (2 f'^2 - f f''), leaves an error of about C h^3 with
   /// C = f''^2 / (4 f'^2) - f''' / (6 f'), so the loop stops once that is below
-  /// round-off instead of taking one more step to see it. Newton's step, which
-  /// stopped only on a step under 1e-9 X, took three divisions on most contacts of
-  /// a pour (a step there moves X by about 1e-3). Below X = 0.75 (near the end
-  /// point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes), without a guess, or
-  /// unsettled after six steps, the closed form answers.
+  /// round-off instead of taking one more step to see it: two divisions on most
+  /// contacts of a pour, where a step moves X by about 1e-3. Below X = 0.75 (near
+  /// the end point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes), without a
+  /// guess, or unsettled after six steps, the closed form answers.
   static std::optional<double> dimensionless_root(double overlap, double guess) {
     constexpr double kIterationFloor = 0.75;
     constexpr double kRoundOff = 1e-16;
@@ -121,7 +120,8 @@ struct JkrAdhesion {
         const double curvature = 12.0 * x2;   // f''
         const double denominator = 2.0 * slope * slope - f * curvature;
         // Far above the root Halley's denominator shrinks or turns; Newton's
-        // step, on a convex f, still comes down towards the root.
+        // step, on a convex f, still comes down towards the root (and is too long
+        // there for the settled test below, which is Halley's, to pass).
         const double h = denominator > slope * slope ? 2.0 * f * slope / denominator : f / slope;
         // C h^3 below kRoundOff X: with f''' = 24 X, 12 f'^2 C = 48 X (5 X^3 + 1) > 0,
         // so the test needs no division.

@@ -55,12 +55,12 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
       state.jkr_overlap_per_unit = 1.0 / JkrAdhesion::overlap_unit_m(p, state.jkr_a0_m);
     }
     const double a0 = state.jkr_a0_m;
-    // a = X^2 a0, so sqrt(k m*) = X sqrt(k(a0) m*): these two square roots wait
-    // on a0 only, not on the root of eq. 2.16 below.
-    const double root_normal_a0 = std::sqrt(2.0 * pair.e_eff_pa * a0 * in.m_eff_kg);
-    const double root_tangential_a0 = std::sqrt(8.0 * pair.g_eff_pa * a0 * in.m_eff_kg);
     const double overlap = delta * state.jkr_overlap_per_unit;
     if (overlap < JkrAdhesion::detachment_overlap(options.jkr_detach)) return false;
+    // Both stiffnesses grow as a = X^2 a0, so sqrt(k m*) = X sqrt(k(a0) m*): these
+    // two square roots wait on a0 only, not on the root of eq. 2.16 below.
+    const double root_normal_a0 = std::sqrt(HertzNormal::stiffness_at_radius_n_m(pair.e_eff_pa, a0) * in.m_eff_kg);
+    const double root_tangential_a0 = std::sqrt(MindlinTangential::stiffness_n_m(pair.g_eff_pa, a0) * in.m_eff_kg);
     const auto x = JkrAdhesion::dimensionless_root(overlap, state.jkr_root);
     if (!x) return false;
     state.jkr_root = *x;
@@ -69,7 +69,7 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
     out.radius_m = *x * *x * a0;
     out.repulsive_n = f.repulsive * f_unit;
     out.elastic_n = f.net * f_unit;
-    out.stiffness_n_m = 2.0 * pair.e_eff_pa * out.radius_m;  // k_n = 2 E* a (DESIGN.md, physics notes)
+    out.stiffness_n_m = HertzNormal::stiffness_at_radius_n_m(pair.e_eff_pa, out.radius_m);  // k_n = 2 E* a (DESIGN.md)
     out.root_normal_stiffness_mass = *x * root_normal_a0;
     out.root_tangential_stiffness_mass = *x * root_tangential_a0;
     return true;
