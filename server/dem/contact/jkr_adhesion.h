@@ -107,8 +107,8 @@ struct JkrAdhesion {
   /// contacts of a pour, where a step moves X by about 1e-3. Below X = 0.75 (near
   /// the end point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes), without a
   /// guess, or unsettled after six steps, the closed form answers.
+  static constexpr double kIterationFloor = 0.75;
   static std::optional<double> dimensionless_root(double overlap, double guess) {
-    constexpr double kIterationFloor = 0.75;
     constexpr double kRoundOff = 1e-16;
     if (guess > kIterationFloor && overlap > kEndPointOverlap) {
       double x = guess;
@@ -135,6 +135,27 @@ struct JkrAdhesion {
     }
     return dimensionless_root(overlap);
   }
+
+  /// The same from the last step's root `guess` and `guess_inverse_slope`, its
+  /// inverse_slope (0: not known). The last root solved f = 0 at the last overlap,
+  /// so a Newton step from it with that reciprocal needs no division and leaves the
+  /// start about (f'' / 2f') h^2 from the root instead of h: on a contact that
+  /// moves smoothly Halley's first step then settles, one division on the chain
+  /// that the force waits for instead of two (docs/performance.md, twenty-eighth
+  /// round). f is convex, so the step lands at or above the root, never below it;
+  /// above kIterationFloor the slope is at least 0.69, so the step stays short.
+  static std::optional<double> dimensionless_root(double overlap, double guess, double guess_inverse_slope) {
+    if (guess > kIterationFloor && guess_inverse_slope > 0.0) {
+      const double g2 = guess * guess;
+      guess -= (g2 * g2 - guess - overlap) * guess_inverse_slope;
+    }
+    return dimensionless_root(overlap, guess);
+  }
+
+  /// 1 / f'(X) = 1 / (4 X^3 - 1) at a root X on the stable branch (X above the
+  /// end point 4^(-1/3), where the slope is positive): what the next step's start
+  /// needs.
+  static double inverse_slope(double x) { return 1.0 / (4.0 * x * x * x - 1.0); }
 
   /// Dimensionless contact radius A = X^2 (see dimensionless_root).
   static std::optional<double> dimensionless_radius(double overlap) {

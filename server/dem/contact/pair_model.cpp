@@ -61,9 +61,10 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
     // two square roots wait on a0 only, not on the root of eq. 2.16 below.
     const double root_normal_a0 = std::sqrt(HertzNormal::stiffness_at_radius_n_m(pair.e_eff_pa, a0) * in.m_eff_kg);
     const double root_tangential_a0 = std::sqrt(MindlinTangential::stiffness_n_m(pair.g_eff_pa, a0) * in.m_eff_kg);
-    const auto x = JkrAdhesion::dimensionless_root(overlap, state.jkr_root);
+    const auto x = JkrAdhesion::dimensionless_root(overlap, state.jkr_root, state.jkr_root_inverse_slope);
     if (!x) return false;
     state.jkr_root = *x;
+    state.jkr_root_inverse_slope = JkrAdhesion::inverse_slope(*x);  // for the next step: nothing here waits on it
     const auto f = JkrAdhesion::dimensionless_force(*x);
     const double f_unit = JkrAdhesion::force_unit_n(p);
     out.radius_m = *x * *x * a0;
