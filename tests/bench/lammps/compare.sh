@@ -6,8 +6,11 @@
 # second, angle. --angles skips the second snowpile run (freezing on), which
 # only the timing needs. --snowpile-only runs and measures snowpile's pile alone
 # (freezing off), with any further `--set`s after it: another draw of a seed whose
-# LAMMPS angle is known (snowpile_draw.sh).
-#   tests/bench/lammps/compare.sh [SEED] [--angles | --snowpile-only [--set K=V ...]]
+# LAMMPS angle is known (snowpile_draw.sh). --contacts is --angles, then LAMMPS
+# once more, untimed, counting its contacts every step: both codes' time a
+# contact-step, and their ratio, which a seed's draw moves less than the ratio a
+# particle-step (docs/performance.md, twenty-eighth round).
+#   tests/bench/lammps/compare.sh [SEED] [--angles | --contacts | --snowpile-only [--set K=V ...]]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../../.." && pwd)
@@ -61,7 +64,7 @@ if [ "$mode" = --snowpile-only ]; then
   measure "$work/freezing-off/final.vtp" "snowpile measured again"
   exit 0
 fi
-[ "$mode" = --angles ] || run_snowpile freezing-on --set repose.freezing.enabled=true
+[ "$mode" = --angles ] || [ "$mode" = --contacts ] || run_snowpile freezing-on --set repose.freezing.enabled=true
 pour_s=$(python3 -c "import json; print(json.load(open('$work/freezing-off.json'))['repose']['pour_time_s'])")
 settle_s=$(python3 -c "import json; r=json.load(open('$work/freezing-off.json')); print(r['stats']['simulated_time_s'] - r['repose']['pour_time_s'])")
 
@@ -101,3 +104,28 @@ print(f"lammps: wall {t:.1f} s (loops {loop:.1f} s), {steps} steps, {atom_steps 
 PY
 measure lammps.csv "lammps measured by snowpile"
 measure "$work/freezing-off/final.vtp" "snowpile measured again"
+[ "$mode" = --contacts ] || exit 0
+# The same run again (the same bits: the compute only reads), counting. LAMMPS
+# counts a contact while the spheres overlap; snowpile's contact-steps also hold
+# JKR contacts pulled apart but not yet broken, so LAMMPS's count is the smaller by
+# those and its time a contact-step the larger.
+mkdir counted && cp grain.mol carpet.lmp counted/ && cd counted
+lmp -in "$here/small_pile.in" -var pour_s "$pour_s" -var settle_s "$settle_s" -var seed "$seed" \
+  -var count_contacts 1 -log lammps.log > /dev/null
+python3 - contacts.txt ../lammps.log "$work/freezing-off.json" <<'PY'
+import json, re, sys
+per_step = {}
+for line in open(sys.argv[1]):
+    if not line.startswith("#"):
+        step, twice = line.split()
+        per_step[int(step)] = float(twice)  # a run's first step is written twice: once is kept
+if per_step.get(0, 0.0) != 0.0:
+    sys.exit("compare.sh: the platform's grains touch each other at step 0; this count would hold them")
+contact_steps = sum(per_step.values()) / 2  # each contact is counted at both of its spheres
+loop = sum(float(x) for x in re.findall(r"Loop time of ([0-9.e+-]+) on 1 procs", open(sys.argv[2]).read()))
+s = json.load(open(sys.argv[3]))["stats"]
+lammps_ns, snowpile_ns = 1e9 * loop / contact_steps, 1e9 * s["wall_time_s"] / int(s["contact_steps"])
+print(f"lammps: {contact_steps:.0f} contact-steps (overlapping), {lammps_ns:.1f} ns a contact-step (the timed loops); "
+      f"snowpile: {int(s['contact_steps'])} contact-steps, {snowpile_ns:.1f} ns; snowpile / lammps a contact-step: "
+      f"{lammps_ns / snowpile_ns:.2f}x")
+PY
