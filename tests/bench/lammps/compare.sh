@@ -48,8 +48,8 @@ run_snowpile() {  # label, extra sets...
 import json, sys
 r = json.load(open(sys.argv[1])); s = r["stats"]; p = r["repose"]
 # ns a contact-step: speed per unit of the draw's contact work (docs/performance.md, twenty-seventh round).
-print(f"snowpile {sys.argv[2]}: wall {s['wall_time_s']:.1f} s, {int(s['steps'])} steps, "
-      f"{s['particle_steps_per_s'] / 1e6:.2f}M particle-steps/s, "
+print(f"snowpile {sys.argv[2]}: wall {s['wall_time_s']:.2f} s, {int(s['steps'])} steps, "
+      f"{s['particle_steps_per_s'] / 1e6:.2f}M particle-steps/s, {int(s['contact_steps'])} contact-steps, "
       f"{1e9 / s['contact_steps_per_s']:.1f} ns a contact-step, pour {p['pour_time_s']:.3f} s, "
       f"angle {p['angle_of_repose_deg']:.1f} +- {p['angle_of_repose_std_deg']:.1f} deg, {int(p['pile_particle_count'])} grains")
 PY
