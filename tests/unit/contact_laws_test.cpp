@@ -90,20 +90,15 @@ TEST(Jkr, WarmStartedRootEqualsTheClosedForm) {
     const double x = *JkrAdhesion::dimensionless_root(d);
     for (double guess_overlap : {d * (1 + 1e-9), d + 1e-3, d * 1.1 + 0.05, 2.0 * d + 1.0, 0.0}) {
       const auto guess = JkrAdhesion::dimensionless_root(guess_overlap);
-      const double start = guess ? *guess : 0.0;
-      // With the start's inverse slope too (the contact keeps it): a Newton step
-      // comes first, which must change where Halley starts, not where it ends.
-      for (double inverse_slope : {0.0, guess ? JkrAdhesion::inverse_slope(start) : 0.0}) {
-        const auto warm = JkrAdhesion::dimensionless_root(d, start, inverse_slope);
-        ASSERT_TRUE(warm.has_value()) << d;
-        EXPECT_NEAR(*warm, x, 1e-14 * x) << "overlap " << d << " guessed from " << guess_overlap << ", inverse slope "
-                                         << inverse_slope;
-        EXPECT_NEAR(*warm * *warm * *warm * *warm - *warm, d, 1e-12 * std::max(1.0, std::abs(d))) << d;
-      }
+      // A Newton step from the guess comes first: it must change where Halley
+      // starts, not where it ends.
+      const auto warm = JkrAdhesion::dimensionless_root(d, guess ? *guess : 0.0);
+      ASSERT_TRUE(warm.has_value()) << d;
+      EXPECT_NEAR(*warm, x, 1e-14 * x) << "overlap " << d << " guessed from " << guess_overlap;
+      EXPECT_NEAR(*warm * *warm * *warm * *warm - *warm, d, 1e-12 * std::max(1.0, std::abs(d))) << d;
     }
   }
   EXPECT_FALSE(JkrAdhesion::dimensionless_root(-0.48, 0.8).has_value());
-  EXPECT_FALSE(JkrAdhesion::dimensionless_root(-0.48, 0.8, JkrAdhesion::inverse_slope(0.8)).has_value());
   // 1 / f'(X) = 1 / (4 X^3 - 1): at X = 1, 1/3.
   EXPECT_DOUBLE_EQ(JkrAdhesion::inverse_slope(1.0), 1.0 / 3.0);
   // Eq. 2.15 in units of pi Γ R*: zero overlap (X = 1) gives 8/3 - 4 = -4/3, i.e. -8/9 F_c.
@@ -302,8 +297,9 @@ TEST(PairModel, JkrDashpotsAreEquations24And210AtTheJkrRadius) {
     const auto out = evaluate_contact(options, pair, in, moving);
     ASSERT_TRUE(out.in_contact) << d;
     const double a = out.contact_radius_m;
-    const double c_n = Damping::coefficient_n_s_m(beta, 2.0 * kEeffIce * a, in.m_eff_kg);
-    const double c_t = Damping::coefficient_n_s_m(beta, MindlinTangential::stiffness_n_m(g_eff, a), in.m_eff_kg);
+    // Eqs. 2.4 and 2.10, c = 2 sqrt(5/6) beta sqrt(k m*), written out here.
+    const double c_n = 2.0 * std::sqrt(5.0 / 6.0) * beta * std::sqrt(2.0 * kEeffIce * a * in.m_eff_kg);
+    const double c_t = 2.0 * std::sqrt(5.0 / 6.0) * beta * std::sqrt(8.0 * g_eff * a * in.m_eff_kg);
     EXPECT_NEAR(out.normal_force_n - at_rest.normal_force_n, c_n * 1e-3, 1e-12 * c_n * 1e-3) << d;
     EXPECT_NEAR(out.force_on_i.x(), -c_t * 1e-4, 1e-12 * c_t * 1e-4) << d;
   }

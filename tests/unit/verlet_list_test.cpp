@@ -31,7 +31,6 @@ contact::ContactState loaded(double x) {
   st.jkr_a0_m = 1e-5;
   st.jkr_overlap_per_unit = 3e8;
   st.jkr_root = 1.1;
-  st.jkr_root_inverse_slope = 0.6;
   st.active = 1;
   return st;
 }
@@ -64,7 +63,6 @@ TEST(VerletList, RemapTurnsTheHistoryOfAPairWhoseFirstSphereBecomesItsSecond) {
   EXPECT_EQ(was_01.jkr_a0_m, 1e-5);
   EXPECT_EQ(was_01.jkr_overlap_per_unit, 3e8);
   EXPECT_EQ(was_01.jkr_root, 1.1);
-  EXPECT_EQ(was_01.jkr_root_inverse_slope, 0.6);
   EXPECT_EQ(was_01.active, 1);
 }
 

@@ -15,12 +15,9 @@ struct Damping {
     const double ln_e = std::log(restitution);
     return -ln_e / std::sqrt(ln_e * ln_e + 3.14159265358979323846 * 3.14159265358979323846);
   }
-  /// Damping coefficient c = 2 sqrt(5/6) beta sqrt(k m*) (eqs. 2.4, 2.10); the
-  /// force is -c v_rel, opposing the relative velocity.
-  static double coefficient_n_s_m(double beta, double stiffness_n_m, double m_eff_kg) {
-    return coefficient_from_root_n_s_m(beta, std::sqrt(stiffness_n_m * m_eff_kg));
-  }
-  /// The same from sqrt(k m*) already known (a JKR contact's, from its a0).
+  /// Damping coefficient c = 2 sqrt(5/6) beta sqrt(k m*) (eqs. 2.4, 2.10) from
+  /// sqrt(k m*) (a JKR contact's from its a0: pair_model.cpp); the force is
+  /// -c v_rel, opposing the relative velocity.
   static double coefficient_from_root_n_s_m(double beta, double root_stiffness_mass) {
     return 2.0 * std::sqrt(5.0 / 6.0) * beta * root_stiffness_mass;
   }

@@ -100,16 +100,25 @@ struct JkrAdhesion {
 
   /// The same root by Halley's method on f(X) = X^4 - X - Δ from `guess`, the root
   /// of the last step: a contact settles in one or two divisions instead of
-  /// Cardano's cube and square roots (docs/performance.md). Halley's step,
-  /// h = 2 f f' / (2 f'^2 - f f''), leaves an error of about C h^3 with
-  /// C = f''^2 / (4 f'^2) - f''' / (6 f'), so the loop stops once that is below
-  /// round-off instead of taking one more step to see it: two divisions on most
-  /// contacts of a pour, where a step moves X by about 1e-3. Below X = 0.75 (near
-  /// the end point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes), without a
-  /// guess, or unsettled after six steps, the closed form answers.
+  /// Cardano's cube and square roots (docs/performance.md). The last root solved
+  /// f = 0 at the last overlap, so a Newton step from it comes first: its
+  /// reciprocal slope depends on the guess alone, not on this step's overlap, so
+  /// its division need not wait for the overlap, and the step leaves the start
+  /// about (f'' / 2f') h^2 from the root instead of h (f is convex: at or above the
+  /// root). Halley's step, h = 2 f f' / (2 f'^2 - f f''), leaves an error of about
+  /// C h^3 with C = f''^2 / (4 f'^2) - f''' / (6 f'), so the loop stops once that is
+  /// below round-off instead of taking one more step to see it: one division on
+  /// most contacts of a pour (docs/performance.md, twenty-eighth round). Below
+  /// X = 0.75 (near the end point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes;
+  /// above it the slope is at least 0.69, so the Newton step stays short), without
+  /// a guess, or unsettled after six steps, the closed form answers.
   static constexpr double kIterationFloor = 0.75;
   static std::optional<double> dimensionless_root(double overlap, double guess) {
     constexpr double kRoundOff = 1e-16;
+    if (guess > kIterationFloor) {
+      const double g2 = guess * guess;
+      guess -= (g2 * g2 - guess - overlap) * inverse_slope(guess);
+    }
     if (guess > kIterationFloor && overlap > kEndPointOverlap) {
       double x = guess;
       for (int i = 0; i < 6; ++i) {
@@ -136,25 +145,8 @@ struct JkrAdhesion {
     return dimensionless_root(overlap);
   }
 
-  /// The same from the last step's root `guess` and `guess_inverse_slope`, its
-  /// inverse_slope (0: not known). The last root solved f = 0 at the last overlap,
-  /// so a Newton step from it with that reciprocal needs no division and leaves the
-  /// start about (f'' / 2f') h^2 from the root instead of h: on a contact that
-  /// moves smoothly Halley's first step then settles, one division on the chain
-  /// that the force waits for instead of two (docs/performance.md, twenty-eighth
-  /// round). f is convex, so the step lands at or above the root, never below it;
-  /// above kIterationFloor the slope is at least 0.69, so the step stays short.
-  static std::optional<double> dimensionless_root(double overlap, double guess, double guess_inverse_slope) {
-    if (guess > kIterationFloor && guess_inverse_slope > 0.0) {
-      const double g2 = guess * guess;
-      guess -= (g2 * g2 - guess - overlap) * guess_inverse_slope;
-    }
-    return dimensionless_root(overlap, guess);
-  }
-
-  /// 1 / f'(X) = 1 / (4 X^3 - 1) at a root X on the stable branch (X above the
-  /// end point 4^(-1/3), where the slope is positive): what the next step's start
-  /// needs.
+  /// 1 / f'(X) = 1 / (4 X^3 - 1), positive above the end point 4^(-1/3): the
+  /// Newton step that starts dimensionless_root's iteration.
   static double inverse_slope(double x) { return 1.0 / (4.0 * x * x * x - 1.0); }
 
   /// Dimensionless contact radius A = X^2 (see dimensionless_root).

@@ -37,7 +37,8 @@ struct NormalPart {
   double stiffness_n_m; // 2 E* a
   double radius_m;      // contact radius a
   double root_normal_stiffness_mass;      // sqrt(k_n m*), N s/m: the dashpots' eq. 2.4 / 2.10
-  double root_tangential_stiffness_mass;  // sqrt(k_t m*), k_t = 8 G* a (eq. 2.9)
+  double tangential_stiffness_n_m;        // k_t = 8 G* a (eq. 2.9)
+  double root_tangential_stiffness_mass;  // sqrt(k_t m*)
 };
 
 // Returns false when the surfaces are not in contact (and clears the state's
@@ -61,16 +62,16 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
     // two square roots wait on a0 only, not on the root of eq. 2.16 below.
     const double root_normal_a0 = std::sqrt(HertzNormal::stiffness_at_radius_n_m(pair.e_eff_pa, a0) * in.m_eff_kg);
     const double root_tangential_a0 = std::sqrt(MindlinTangential::stiffness_n_m(pair.g_eff_pa, a0) * in.m_eff_kg);
-    const auto x = JkrAdhesion::dimensionless_root(overlap, state.jkr_root, state.jkr_root_inverse_slope);
+    const auto x = JkrAdhesion::dimensionless_root(overlap, state.jkr_root);
     if (!x) return false;
     state.jkr_root = *x;
-    state.jkr_root_inverse_slope = JkrAdhesion::inverse_slope(*x);  // for the next step: nothing here waits on it
     const auto f = JkrAdhesion::dimensionless_force(*x);
     const double f_unit = JkrAdhesion::force_unit_n(p);
     out.radius_m = *x * *x * a0;
     out.repulsive_n = f.repulsive * f_unit;
     out.elastic_n = f.net * f_unit;
     out.stiffness_n_m = HertzNormal::stiffness_at_radius_n_m(pair.e_eff_pa, out.radius_m);  // k_n = 2 E* a (DESIGN.md)
+    out.tangential_stiffness_n_m = MindlinTangential::stiffness_n_m(pair.g_eff_pa, out.radius_m);
     out.root_normal_stiffness_mass = *x * root_normal_a0;
     out.root_tangential_stiffness_mass = *x * root_tangential_a0;
     return true;
@@ -80,9 +81,9 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
   out.repulsive_n = HertzNormal::force_at_radius_n(pair.e_eff_pa, out.radius_m, delta);
   out.stiffness_n_m = HertzNormal::stiffness_at_radius_n_m(pair.e_eff_pa, out.radius_m);
   out.elastic_n = out.repulsive_n;
+  out.tangential_stiffness_n_m = MindlinTangential::stiffness_n_m(pair.g_eff_pa, out.radius_m);
   out.root_normal_stiffness_mass = std::sqrt(out.stiffness_n_m * in.m_eff_kg);
-  out.root_tangential_stiffness_mass =
-      std::sqrt(MindlinTangential::stiffness_n_m(pair.g_eff_pa, out.radius_m) * in.m_eff_kg);
+  out.root_tangential_stiffness_mass = std::sqrt(out.tangential_stiffness_n_m * in.m_eff_kg);
   if (options.adhesion == AdhesionKind::kDmt) {
     out.elastic_n -= DmtAdhesion::pulloff_force_n(in.r_eff_m, pair.work_of_adhesion_j_m2);
   }
@@ -124,7 +125,7 @@ ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& 
   // Tangential spring (eqs. 2.8-2.10) capped by Coulomb (eq. 2.18 / 2.21).
   const Vec3 v_t = in.v_rel - v_n * in.normal;
   const Vec3 slip_t = in.slip_rel - in.slip_rel.dot(in.normal) * in.normal;
-  const double k_t = MindlinTangential::stiffness_n_m(pair.g_eff_pa, n.radius_m);
+  const double k_t = n.tangential_stiffness_n_m;
   const double c_t = Damping::coefficient_from_root_n_s_m(state.damping_beta, n.root_tangential_stiffness_mass);
   const double slide_n = pair.sliding_friction * cap_force;
   const Vec3 f_t =

@@ -47,7 +47,6 @@ struct ContactState {
   double jkr_a0_m = 0.0;      // JKR zero-overlap radius of this pair, kept from first touch (0: not yet)
   double jkr_overlap_per_unit = 0.0;  // R*/a0^2: overlap in JKR units per metre, kept with a0
   double jkr_root = 0.0;      // sqrt of the dimensionless JKR radius last step: Halley's start (0: none)
-  double jkr_root_inverse_slope = 0.0;  // JkrAdhesion::inverse_slope(jkr_root): the start's Newton step (0: none)
   uint8_t active = 0;         // touching, or attached (JKR) in negative overlap
 };
 

@@ -25,7 +25,7 @@ class CheckpointError : public std::runtime_error {
 template <class State, class Archive>
 void contact_state_fields(State& c, Archive& archive) {
   archive(c.tangential_spring_m, c.rolling_moment_n_m, c.damping_beta, c.jkr_a0_m, c.jkr_overlap_per_unit, c.jkr_root,
-          c.jkr_root_inverse_slope, c.active);
+          c.active);
 }
 
 /// Appends plain values and arrays of them to a byte string. `w(a, b, c)` puts

@@ -72,7 +72,7 @@ class VerletList {
   /// registers. holds()[k]: whether pair k held a contact (touching, or
   /// JKR-attached apart) at the last force pass, state(k).active kept one byte a
   /// pair so that the force loop can pass over the pairs that are apart without
-  /// loading their 96-byte history. Only the force loop makes a contact active,
+  /// loading their 88-byte history. Only the force loop makes a contact active,
   /// and it notes it here.
   const uint32_t* row_offsets() const { return offsets_.data(); }
   const uint32_t* partners() const { return partners_.data(); }

@@ -33,13 +33,15 @@ export here
 # The sets, quoted for the shell xargs starts (none: no words, not an empty one).
 sets=""
 [ $# -eq 0 ] || sets=$(printf '%q ' "$@")
+# The study's seeds and LAMMPS angles, one "seed angle" line each.
+seeds=$(grep -v '^#' "$study" | tail -n +2 | cut -d, -f1,3 | tr , ' ')
 {
   echo "seed,snowpile_angle_deg,lammps_angle_deg"
-  grep -v '^#' "$study" | tail -n +2 | cut -d, -f1,3 | tr , ' ' |
-    { xargs -P "$jobs" -L 1 bash -c 'one_seed "$@" '"$sets" _ || true; } | sort -t, -k1,1n
+  { xargs -P "$jobs" -L 1 bash -c 'one_seed "$@" '"$sets" _ <<< "$seeds" || true; } | sort -t, -k1,1n
 } | tee "$rows"
-missing=$(( $(grep -v '^#' "$study" | tail -n +2 | wc -l) - $(tail -n +2 "$rows" | wc -l) ))
-[ "$(tail -n +2 "$rows" | wc -l)" -lt 2 ] || python3 "$here/draw_stats.py" "$rows" | sed 's/^/# /'
+drawn=$(( $(wc -l < "$rows") - 1 ))
+missing=$(( $(wc -l <<< "$seeds") - drawn ))
+[ "$drawn" -lt 2 ] || python3 "$here/draw_stats.py" "$rows" | sed 's/^/# /'
 if [ "$missing" -gt 0 ]; then
   echo "# $missing seed(s) gave no angle (named on stderr); the lines above leave them out"
   exit 1
