@@ -407,17 +407,6 @@ double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* v
   return health;
 }
 
-// Spreads the low 21 bits of x to every third bit (a Morton code's one axis).
-uint64_t spread_bits_3(uint64_t x) {
-  x &= 0x1fffff;
-  x = (x | x << 32) & 0x1f00000000ffffULL;
-  x = (x | x << 16) & 0x1f0000ff0000ffULL;
-  x = (x | x << 8) & 0x100f00f00f00f00fULL;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
-  x = (x | x << 2) & 0x1249249249249249ULL;
-  return x;
-}
-
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config, InteractionTable interactions)
@@ -596,7 +585,7 @@ void Simulation::describe_spheres_to_list(size_t first) {
 
 void Simulation::rebuild_neighbors() {
   const uint32_t reorder_every = config_.reorder_interval_builds;
-  if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_along_curve();
+  if (reorder_every > 0 && neighbors_.builds() % reorder_every == 0) sort_bodies_by_cell();
   describe_spheres_to_list(0);
   neighbors_.rebuild(spheres_, fixed_sphere_, reach_m_, thread_count());
   const size_t ns = spheres_.size();
@@ -1028,7 +1017,7 @@ void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
   keep_bodies_in_order(kept);
 }
 
-void Simulation::sort_bodies_along_curve() {
+void Simulation::sort_bodies_by_cell() {
   const size_t nb = bodies_.size();
   if (nb < 2) return;
   Vec3 lo = bodies_.pos[0], hi = bodies_.pos[0];
@@ -1038,15 +1027,21 @@ void Simulation::sort_bodies_along_curve() {
     hi = hi.cwiseMax(bodies_.pos[b]);
   }
   for (double r : spheres_.radius) r_max = std::max(r_max, r);
-  // Cells of the neighbor search's size: bodies in one cell share their
-  // neighbours, and a Morton (Z-order) walk over the cells keeps most
-  // neighbouring cells near each other too. 2^21 cells an axis covers any box.
+  // Cells of the neighbor search's size, so that bodies in one cell share their
+  // neighbours, taken row by row: z fastest, then y, then x. As the force pass
+  // walks the bodies, the partners in each neighbouring column then come in
+  // steady strides, which the hardware prefetchers can follow (the likely
+  // reason); a Morton (Z-order) walk keeps them nearer on average but jumps at
+  // every octree boundary. The rows take 6-8% off a step of a 10^5 bed and 11%
+  // off the late thesis pile's (docs/performance.md, twenty-ninth round). x goes
+  // slowest because a pile is wider than it is tall: the slab of the two faster
+  // axes, which lies between a body and its partners in the next slab, is then a
+  // width times a height. 2^21 cells an axis covers any box.
   const double cell = std::max({2.0 * r_max + neighbors_.skin_m(), (hi - lo).maxCoeff() / 2097151.0, 1e-300});
   std::vector<std::pair<uint64_t, uint32_t>> keyed(nb);
   for (size_t b = 0; b < nb; ++b) {
     const Vec3 c = (bodies_.pos[b] - lo) / cell;
-    keyed[b] = {spread_bits_3(static_cast<uint64_t>(c.x())) | spread_bits_3(static_cast<uint64_t>(c.y())) << 1 |
-                    spread_bits_3(static_cast<uint64_t>(c.z())) << 2,
+    keyed[b] = {static_cast<uint64_t>(c.x()) << 42 | static_cast<uint64_t>(c.y()) << 21 | static_cast<uint64_t>(c.z()),
                 static_cast<uint32_t>(b)};
   }
   // Ties keep their present order, so the result depends on the state alone.

@@ -42,8 +42,8 @@ struct SimulationConfig {
   /// Threads of the force loop; 0 leaves OpenMP's default.
   int threads = 0;
   /// Every this many neighbor-list builds (and at the first), the bodies are
-  /// renumbered along a space-filling curve so that neighbours sit near each
-  /// other in memory: a poured pile's grains arrive in random places, and a
+  /// renumbered by neighbor-search cell, row by row, so that neighbours sit
+  /// near each other in memory: a poured pile's grains arrive in random places, and a
   /// 10^5 bed in random order runs 2.6x slower than sorted (docs/performance.md).
   /// Body indices change then; ids do not. The forces on a body add up in
   /// another order, so results differ in the last bits. 0: never.
@@ -201,7 +201,7 @@ class Simulation {
   void check_energy();
   void ensure_wall_states();
   /// Rebuilds the neighbor list and, with it, which spheres can reach a wall
-  /// before the next rebuild; first sorts the bodies along the curve when
+  /// before the next rebuild; first sorts the bodies by cell when
   /// reorder_interval_builds says so.
   void rebuild_neighbors();
   uint32_t deepest_overlap_body() const;
@@ -213,8 +213,8 @@ class Simulation {
   /// Keeps the bodies `order` names (old indices), in that order, with their
   /// spheres, wall contacts and neighbor-list history; the others are dropped.
   void keep_bodies_in_order(const std::vector<uint32_t>& order);
-  /// Orders the bodies by the Morton code of their neighbor-search cell.
-  void sort_bodies_along_curve();
+  /// Orders the bodies by their neighbor-search cell, row by row (x slowest).
+  void sort_bodies_by_cell();
   uint32_t push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Quat& orientation, const Vec3& inertia,
                      double mass_kg, double volume_radius_m, Motion motion,
                      const std::vector<MemberSphere>& members_body_frame, uint16_t material, uint32_t type);

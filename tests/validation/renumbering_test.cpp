@@ -1,4 +1,4 @@
-// Renumbering bodies along the space-filling curve (reorder_interval_builds)
+// Renumbering bodies by neighbor-search cell (reorder_interval_builds)
 // moves every body, its spheres, its wall contacts and its pairs' history to new
 // indices: runs with and without it agree to round-off.
 #include <gtest/gtest.h>
@@ -37,7 +37,7 @@ SimulationConfig config_for(double r, double skin_m, uint32_t reorder_interval_b
 
 }  // namespace
 
-// Renumbering the bodies along the space-filling curve (reorder_interval_builds)
+// Renumbering the bodies by neighbor-search cell (reorder_interval_builds)
 // moves every body, its spheres, its wall contacts and its pairs' history to new
 // indices. A bed dropped in random creation order onto a floor, spheres and
 // two-sphere clumps with JKR contacts and loaded Mindlin springs, runs the same
@@ -109,7 +109,7 @@ TEST(Renumbering, ABedDroppedInRandomOrderKeepsEveryContactAndItsHistory) {
 
 // A grain stuck by JKR to the side of a fixed grain that is carried sideways
 // (a kinematic body): its weight, tangential to the contact, loads the
-// tangential and rolling springs. Both start in one cell of the curve sort, the
+// tangential and rolling springs. Both start in one cell of the cell sort, the
 // loose grain first; once it crosses into the next cell ahead, the sort puts
 // the carrier first, and the pair's history must be kept from the other side
 // (its springs change sign). With and without renumbering the grain hangs the

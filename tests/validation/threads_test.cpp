@@ -26,7 +26,7 @@ constexpr double kRadiusM = 0.25e-3;
 // steps), each sphere 1e-3 r into its neighbours, near JKR's resting overlap.
 // The falling ones start `drop_height_radii` above the floor, in layers of
 // `side` by `side`, 3 r apart and 4 r above each other. Every `reorder_interval_builds`
-// builds the bodies are sorted along the space-filling curve (0: never).
+// builds the bodies are sorted by cell (0: never).
 std::unique_ptr<Simulation> pour(int threads, int side, int layers, int falling, double drop_height_radii,
                                  uint32_t reorder_interval_builds = 0) {
   const MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
@@ -106,7 +106,7 @@ TEST(ForcePass, TwoThreadsShareThePerBodyPassesOfALargePourAsOneThreadDoes) {
     worst_m = std::max(worst_m, largest_gap_m(*one, *two));
   }
   // The falling spheres keep the list moving: it is rebuilt inside the run (5
-  // builds), every second build sorts the bodies along the curve, so they are no
+  // builds), every second build sorts the bodies by cell, so they are no
   // longer in the order they were added.
   EXPECT_GT(two->stats().neighbor_builds, 2u);
   EXPECT_FALSE(std::is_sorted(two->bodies().id.begin(), two->bodies().id.end()));

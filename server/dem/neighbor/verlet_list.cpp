@@ -299,7 +299,7 @@ void VerletList::note_contacts_from_states() {
 
 void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count) {
   // Kept pairs go to the row of their smaller new index; a permutation (the
-  // curve sort) can change which index is smaller, and then the history is
+  // cell sort) can change which index is smaller, and then the history is
   // turned to the new first body, and the partners' order, so each row is
   // sorted again. Flat arrays: one pass to count, one to fill.
   const size_t rows = offsets_.empty() ? 0 : offsets_.size() - 1;
