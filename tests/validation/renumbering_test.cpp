@@ -109,7 +109,7 @@ TEST(Renumbering, ABedDroppedInRandomOrderKeepsEveryContactAndItsHistory) {
 
 // A grain stuck by JKR to the side of a fixed grain that is carried sideways
 // (a kinematic body): its weight, tangential to the contact, loads the
-// tangential and rolling springs. Both start in one cell of the cell sort, the
+// tangential and rolling springs. Both start in one cell of the sort, the
 // loose grain first; once it crosses into the next cell ahead, the sort puts
 // the carrier first, and the pair's history must be kept from the other side
 // (its springs change sign). With and without renumbering the grain hangs the
