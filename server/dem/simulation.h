@@ -43,8 +43,9 @@ struct SimulationConfig {
   int threads = 0;
   /// Every this many neighbor-list builds (and at the first), the bodies are
   /// renumbered by neighbor-search cell, row by row, so that neighbours sit
-  /// near each other in memory: a poured pile's grains arrive in random places, and a
-  /// 10^5 bed in random order runs 2.6x slower than sorted (docs/performance.md).
+  /// near each other in memory: a poured pile's grains arrive in random places,
+  /// and a 10^5 bed in random order runs 2.6x slower than sorted
+  /// (docs/performance.md).
   /// Body indices change then; ids do not. The forces on a body add up in
   /// another order, so results differ in the last bits. 0: never.
   uint32_t reorder_interval_builds = 0;

@@ -112,8 +112,8 @@ struct JkrAdhesion {
   /// X = 0.75 (near the end point X = 4^(-1/3), where the slope 4X^3 - 1 vanishes;
   /// above it the slope is at least 0.69, so the Newton step stays short), without
   /// a guess, or unsettled after six steps, the closed form answers.
-  static constexpr double kIterationFloor = 0.75;
   static std::optional<double> dimensionless_root(double overlap, double guess) {
+    constexpr double kIterationFloor = 0.75;
     constexpr double kRoundOff = 1e-16;
     if (guess > kIterationFloor) {
       const double g2 = guess * guess;
