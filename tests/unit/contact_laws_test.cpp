@@ -13,6 +13,7 @@
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/contact/restitution.h"
 #include "server/dem/contact/rolling.h"
+#include "server/dem/contact/tangent_plane.h"
 #include "server/dem/forces/drag.h"
 #include "server/dem/timestep.h"
 
@@ -186,6 +187,26 @@ TEST(Mindlin, SticksBelowAndSlidesAtTheCoulombLimit) {
   MindlinTangential::force(spring, n, Vec3::Zero(), Vec3::Zero(), dt, k, 0.0, 1e9);
   EXPECT_NEAR(spring.norm(), len, 1e-18);
   EXPECT_EQ(spring.z(), 0.0);
+}
+
+TEST(TangentPlane, TurnKeepsTheLengthToRoundOffAtEveryTilt) {
+  // Tilts from 1e-9 rad (the series) to 1 rad (the exact rescale): the turned spring
+  // lies in the plane and keeps its length, as the division and root gave it.
+  const Vec3 n = Vec3(0.3, -0.4, 1.0).normalized();
+  const Vec3 in_plane = n.cross(Vec3::UnitX()).normalized();
+  for (double tilt_rad = 1e-9; tilt_rad < 1.5; tilt_rad *= 3.0) {
+    const Vec3 spring = 2.5e-7 * (std::cos(tilt_rad) * in_plane + std::sin(tilt_rad) * n);
+    Vec3 turned = spring;
+    turn_into_tangent_plane(turned, n);
+    Vec3 exact = spring - spring.dot(n) * n;
+    exact *= std::sqrt(spring.squaredNorm() / exact.squaredNorm());
+    EXPECT_NEAR(turned.norm() / spring.norm(), 1.0, 4e-16) << tilt_rad;
+    EXPECT_LE((turned - exact).norm(), 4e-16 * spring.norm()) << tilt_rad;
+    EXPECT_LE(std::abs(turned.dot(n)), 1e-15 * spring.norm()) << tilt_rad;
+  }
+  Vec3 zero = Vec3::Zero();
+  turn_into_tangent_plane(zero, n);
+  EXPECT_EQ(zero, Vec3::Zero());
 }
 
 TEST(Mindlin, TotalForceLimitKeepsTheSpringOnTheCappedForce) {
