@@ -735,7 +735,10 @@ void Simulation::compute_forces(bool closing_kick) {
           }
           const double dist = std::sqrt(dist2);
           contact::ContactInput in;
-          in.normal = d * (1.0 / dist);
+          // 1/dist as dist/dist2: the division starts with the square root instead
+          // of after it, and the springs' turn, the law's longest chain, waits on
+          // the normal (2% off a contact-step, docs/performance.md, thirtieth round).
+          in.normal = d * (dist * (1.0 / dist2));
           in.overlap_m = ri + rj - dist;
           in.r_eff_m = contact::effective_radius(ri, rj);
           const double im = inv_mass(bi) + inv_mass(bj);
