@@ -10,22 +10,23 @@ namespace snowpile::dem::contact {
 
 /// Turns `history` into the plane normal to `normal`, keeping its length (Luding
 /// 2008, doi:10.1007/s10035-008-0099-x, eq. 17). Dropping the part along the unit
-/// normal leaves the length squared times 1 - t, t = (h.n)^2 / |h|^2, so the length
-/// comes back by (1 - t)^(-1/2). A normal turns little in a step, so t is mostly far
-/// below kSeriesTilt, and there 1 + t/2 + 3t^2/8 is that factor to round-off (the next
+/// normal leaves the length squared times 1 - t, t = (h.n)^2 / |h|^2 (the squared
+/// sine of the spring's tilt out of the plane), so the length comes back by
+/// (1 - t)^(-1/2). A normal turns little in a step, so t is mostly far below
+/// kSeriesSin2Tilt, and there 1 + t/2 + 3t^2/8 is that factor to round-off (the next
 /// term, 5t^3/16, is below 4e-19): no division or square root waits on the normal,
 /// since 1/|h|^2 needs the stored spring alone. With them this turn was a contact's
 /// longest chain: the series takes 6% off a contact-step (docs/performance.md,
 /// thirtieth round).
 inline void turn_into_tangent_plane(Vec3& history, const Vec3& normal) {
-  constexpr double kSeriesTilt = 1e-6;
+  constexpr double kSeriesSin2Tilt = 1e-6;
   const double old_len2 = history.squaredNorm();
+  if (!(old_len2 > 0.0)) return;  // no spring to turn
   const double along = history.dot(normal);
   history -= along * normal;
-  if (!(old_len2 > 0.0) || along == 0.0) return;
-  const double tilt = along * along * (1.0 / old_len2);
-  if (tilt <= kSeriesTilt) {
-    history *= 1.0 + tilt * (0.5 + 0.375 * tilt);
+  const double sin2_tilt = along * along * (1.0 / old_len2);
+  if (sin2_tilt <= kSeriesSin2Tilt) {
+    history *= 1.0 + sin2_tilt * (0.5 + 0.375 * sin2_tilt);
     return;
   }
   const double new_len2 = history.squaredNorm();
