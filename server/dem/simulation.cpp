@@ -433,7 +433,7 @@ uint32_t Simulation::push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Qua
   bodies_.sphere_count.push_back(static_cast<uint32_t>(members_body_frame.size()));
   bodies_.type.push_back(type);
   bodies_.id.push_back(next_body_id_++);
-  lane_factors_stale_ = true;
+  body_factors_stale_ = true;
   for (const auto& m : members_body_frame) {
     spheres_.offset.push_back(m.center_m);
     spheres_.pos.push_back(pos_m + orientation * m.center_m);
@@ -625,7 +625,7 @@ void Simulation::compute_forces(bool closing_kick) {
   const double dt = config_.time_step_s;
   const auto& options = config_.contact;
   ensure_wall_states();
-  refresh_lane_factors();
+  refresh_body_factors();
 
   // Velocities the velocity-dependent forces see (see SimulationConfig): estimates
   // of the full-step velocities for synchronized Verlet, which step's drift pass
@@ -692,9 +692,7 @@ void Simulation::compute_forces(bool closing_kick) {
     // rolling read neither.
     const bool lever_inertia = options.rolling != contact::RollingKind::kNone &&
                                options.rolling != contact::RollingKind::kSds;
-    // A frozen or driven body has infinite mass for its contacts.
-    auto inv_mass = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0; };
-    auto turns = [&](uint32_t b) { return bodies_.motion[b] == Motion::kDynamic; };
+    const SphereContactFacts* const facts = sphere_facts_.data();
 
     // What the quick reject reads, addresses in locals: most listed pairs are
     // apart, and through the vectors each was loaded again after every store.
@@ -702,7 +700,6 @@ void Simulation::compute_forces(bool closing_kick) {
     const uint32_t* const partners = neighbors_.partners();
     const uint8_t* const holds = neighbors_.holds();
     const Vec3* const sphere_pos = spheres_.pos.data();
-    const double* const sphere_radius = spheres_.radius.data();
     const uint32_t* const busy_rows_begin = busy_rows_.data();
     const uint32_t* const busy_rows_end = busy_rows_begin + busy_rows_.size();
     for (int part = 0; part < 2; ++part) {
@@ -712,25 +709,26 @@ void Simulation::compute_forces(bool closing_kick) {
       const uint32_t* const busy_last = std::lower_bound(busy_first, busy_rows_end, static_cast<uint32_t>(rows.end));
       for (const uint32_t* busy = busy_first; busy != busy_last; ++busy) {
         const size_t i = *busy;
-        const uint32_t bi = spheres_.body[i];
+        const SphereContactFacts& fi = facts[i];
+        const uint32_t bi = fi.body;
         const Vec3& pi = sphere_pos[i];
-        const double ri = sphere_radius[i];
+        const double ri = fi.radius_m;
         const uint32_t row_end = row_offsets[i + 1];
         for (uint32_t k = row_offsets[i]; k < row_end; ++k) {
           const uint32_t j = partners[k];
           const Vec3 d = pi - sphere_pos[j];
-          const double rj = sphere_radius[j];
+          const SphereContactFacts& fj = facts[j];
+          const double rj = fj.radius_m;
           const double dist2 = d.squaredNorm();
           // Quick reject: apart and not holding an attached (JKR) contact.
           if (!holds[k] && dist2 >= (ri + rj) * (ri + rj)) continue;
           auto& state = neighbors_.state(k);
-          const uint32_t bj = spheres_.body[j];
-          const bool frozen_i = bodies_.motion[bi] == Motion::kFrozen;
-          const bool frozen_j = bodies_.motion[bj] == Motion::kFrozen;
+          const uint32_t bj = fj.body;
+          const bool frozen_i = fi.motion == Motion::kFrozen;
+          const bool frozen_j = fj.motion == Motion::kFrozen;
           // Neither moves (frozen, or frozen on a fixed platform grain): nothing to
           // compute. Two driven bodies still interact (the pull-off test measures that).
-          if ((frozen_i || frozen_j) && bodies_.motion[bi] != Motion::kDynamic &&
-              bodies_.motion[bj] != Motion::kDynamic) {
+          if ((frozen_i || frozen_j) && fi.motion != Motion::kDynamic && fj.motion != Motion::kDynamic) {
             continue;
           }
           const double dist = std::sqrt(dist2);
@@ -741,9 +739,9 @@ void Simulation::compute_forces(bool closing_kick) {
           in.normal = d * (dist * (1.0 / dist2));
           in.overlap_m = ri + rj - dist;
           in.r_eff_m = contact::effective_radius(ri, rj);
-          const double im = inv_mass(bi) + inv_mass(bj);
+          const double im = fi.inv_mass_per_kg + fj.inv_mass_per_kg;
           // Two driven bodies: damping sees their real masses.
-          in.m_eff_kg = im > 0.0 ? 1.0 / im : contact::effective_mass(bodies_.mass[bi], bodies_.mass[bj]);
+          in.m_eff_kg = im > 0.0 ? 1.0 / im : contact::effective_mass(fi.mass_kg, fj.mass_kg);
           in.lever_i_m = ri - 0.5 * in.overlap_m;
           in.lever_j_m = rj - 0.5 * in.overlap_m;
           const Vec3 cp = pi - in.lever_i_m * in.normal;
@@ -757,20 +755,18 @@ void Simulation::compute_forces(bool closing_kick) {
           in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
           // 1 / (I + m l^2) of each body about the contact point (0 when it cannot
           // turn), for the laws that read it: two divisions a contact otherwise.
-          const double ri_inv = lever_inertia && turns(bi)
-                                    ? 1.0 / (scalar_inertia(bodies_.inertia[bi]) +
-                                             bodies_.mass[bi] * in.lever_i_m * in.lever_i_m)
+          const double ri_inv = lever_inertia && fi.motion == Motion::kDynamic
+                                    ? 1.0 / (fi.inertia_kg_m2 + fi.mass_kg * in.lever_i_m * in.lever_i_m)
                                     : 0.0;
-          const double rj_inv = lever_inertia && turns(bj)
-                                    ? 1.0 / (scalar_inertia(bodies_.inertia[bj]) +
-                                             bodies_.mass[bj] * in.lever_j_m * in.lever_j_m)
+          const double rj_inv = lever_inertia && fj.motion == Motion::kDynamic
+                                    ? 1.0 / (fj.inertia_kg_m2 + fj.mass_kg * in.lever_j_m * in.lever_j_m)
                                     : 0.0;
           in.rolling_inertia_kg_m2 = epsd && (ri_inv + rj_inv) > 0.0 ? 1.0 / (ri_inv + rj_inv) : kInf;
           // Rolling couples spin to translation through the contact: the moment that
           // stops the relative rolling in one step acts on I + m l^2 of each body.
           in.rolling_compliance = in.lever_i_m * ri_inv + in.lever_j_m * rj_inv;
           in.dt_s = dt;
-          const auto& pair = interactions_.pair(spheres_.material[i], spheres_.material[j]);
+          const auto& pair = interactions_.pair(fi.material, fj.material);
           const bool was_active = state.active;
           const auto out = contact::evaluate_contact(options, pair, in, state);
           neighbors_.note_contact(k, state.active);
@@ -800,7 +796,7 @@ void Simulation::compute_forces(bool closing_kick) {
         const uint8_t* const may_touch = may_touch_wall_.data() + i * nw;
         for (size_t w = 0; w < nw; ++w) {
           if (!may_touch[w]) continue;
-          if (bodies_.motion[bi] == Motion::kFrozen) break;
+          if (fi.motion == Motion::kFrozen) break;
           auto& state = wall_states_[i * nw + w];
           const WallProximity prox = wall_proximity(walls_[w], pi);
           if (!state.active && prox.distance_m >= ri) continue;
@@ -808,7 +804,7 @@ void Simulation::compute_forces(bool closing_kick) {
           in.normal = prox.normal;
           in.overlap_m = ri - prox.distance_m;
           in.r_eff_m = ri;
-          in.m_eff_kg = bodies_.mass[bi];
+          in.m_eff_kg = fi.mass_kg;
           in.lever_i_m = ri - 0.5 * in.overlap_m;
           in.lever_j_m = 0.0;
           const Vec3 cp = pi - in.lever_i_m * in.normal;
@@ -816,12 +812,11 @@ void Simulation::compute_forces(bool closing_kick) {
           in.v_rel = vel_seen[bi] + omega_seen[bi].cross(arm_i);
           in.slip_rel = estimate ? Vec3(bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) : in.v_rel;
           in.omega_rel = bodies_.omega[bi];
-          const bool turns_i = turns(bi);
-          in.rolling_inertia_kg_m2 =
-              turns_i ? scalar_inertia(bodies_.inertia[bi]) + bodies_.mass[bi] * in.lever_i_m * in.lever_i_m : kInf;
+          const bool turns_i = fi.motion == Motion::kDynamic;
+          in.rolling_inertia_kg_m2 = turns_i ? fi.inertia_kg_m2 + fi.mass_kg * in.lever_i_m * in.lever_i_m : kInf;
           in.rolling_compliance = turns_i ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
           in.dt_s = dt;
-          const auto& pair = interactions_.pair(spheres_.material[i], walls_[w].material);
+          const auto& pair = interactions_.pair(fi.material, walls_[w].material);
           const auto out = contact::evaluate_contact(options, pair, in, state);
           if (!out.in_contact) continue;
           ++active;
@@ -925,7 +920,7 @@ void Simulation::freeze(uint32_t b) {
   if (bodies_.motion[b] != Motion::kDynamic) return;
   if (forces_ready_) energy_reference_j_ -= body_energy_j(b);
   bodies_.motion[b] = Motion::kFrozen;
-  refresh_lane_motion(b);
+  refresh_body_motion(b);
   bodies_.vel[b].setZero();
   bodies_.omega[b].setZero();
   bodies_.ang_mom[b].setZero();
@@ -937,16 +932,27 @@ void Simulation::wake_flagged() {
   for (size_t b = 0; b < wake_.size(); ++b) {
     if (!wake_[b] || bodies_.motion[b] != Motion::kFrozen) continue;
     bodies_.motion[b] = Motion::kDynamic;
-    refresh_lane_motion(b);
+    refresh_body_motion(b);
     energy_reference_j_ += body_energy_j(b);
     kick_body(kick, bodies_, b, config_.time_step_s);
   }
 }
 
-void Simulation::refresh_lane_factors() {
-  if (!lane_factors_stale_) return;
-  lane_factors_stale_ = false;
+void Simulation::refresh_body_factors() {
+  if (!body_factors_stale_) return;
+  body_factors_stale_ = false;
   const size_t nb = bodies_.size();
+  sphere_facts_.resize(spheres_.size());
+  for (size_t i = 0; i < spheres_.size(); ++i) {
+    const uint32_t b = spheres_.body[i];
+    sphere_facts_[i] = {spheres_.radius[i],
+                        bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0,
+                        bodies_.mass[b],
+                        scalar_inertia(bodies_.inertia[b]),
+                        b,
+                        spheres_.material[i],
+                        bodies_.motion[b]};
+  }
   const auto& counts = bodies_.sphere_count;
   // Not with no bodies: the lanes' addresses are those of the arrays' first elements.
   lanes_apply_ = config_.lane_passes && nb > 0 && spheres_.size() == nb &&
@@ -961,13 +967,18 @@ void Simulation::refresh_lane_factors() {
       lane_inv_inertia_[3 * b + c] = bodies_.inv_inertia[b];
       lane_weight_[3 * b + c] = weight[c];
     }
-    refresh_lane_motion(b);
+    refresh_body_motion(b);
   }
 }
 
-void Simulation::refresh_lane_motion(size_t b) {
-  if (lane_factors_stale_ || !lanes_apply_) return;  // a whole refill comes first, or no lanes
+void Simulation::refresh_body_motion(size_t b) {
+  if (body_factors_stale_) return;  // a whole refill comes first
   const Motion m = bodies_.motion[b];
+  for (uint32_t i = bodies_.first_sphere[b]; i < bodies_.first_sphere[b] + bodies_.sphere_count[b]; ++i) {
+    sphere_facts_[i].motion = m;
+    sphere_facts_[i].inv_mass_per_kg = m == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0;
+  }
+  if (!lanes_apply_) return;
   const double im = m == Motion::kDynamic ? bodies_.inv_mass[b] : m == Motion::kKinematic ? 0.0 : -1.0;
   for (size_t c = 0; c < 3; ++c) lane_inv_mass_[3 * b + c] = im;
 }
@@ -1110,7 +1121,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
   }
   bodies_ = std::move(kept_bodies);
   spheres_ = std::move(kept_spheres);
-  lane_factors_stale_ = true;
+  body_factors_stale_ = true;
   wall_states_ = std::move(kept_wall_states);
   may_touch_wall_ = std::move(kept_may_touch_wall);
 }
@@ -1212,7 +1223,7 @@ void Simulation::step() {
   Vec3* const vel_est = vel_est_.data();
   Vec3* const omega_est = omega_est_.data();
   const int drift_threads = body_threads();
-  refresh_lane_factors();
+  refresh_body_factors();
   // Each block also tests whether its spheres moved beyond their reach, while
   // they are at hand: the test's own thread region cost as much as the test on
   // the thesis scene's two threads (docs/performance.md, eighteenth round).
@@ -1303,7 +1314,7 @@ void Simulation::load_state(StateReader& in) {
   state_fields(*this, in);
   neighbors_.load_state(in);
   wake_flags_set_ = true;  // the loaded flags may hold some
-  lane_factors_stale_ = true;
+  body_factors_stale_ = true;
   may_touch_wall_.assign(spheres_.size() * walls_.size(), 1);
   // The inverses are derived, not stored: the same divisions give the same bits.
   bodies_.inv_mass.resize(bodies_.mass.size());

@@ -154,12 +154,12 @@ class Simulation {
   /// Whether the per-body passes run lane by lane (SimulationConfig::lane_passes)
   /// for the bodies as they are now.
   bool lane_passes_apply() {
-    refresh_lane_factors();
+    refresh_body_factors();
     return lanes_apply_;
   }
   const Bodies& bodies() const { return bodies_; }
   Bodies& mutable_bodies() {
-    lane_factors_stale_ = true;  // the caller may change a motion
+    body_factors_stale_ = true;  // the caller may change a motion
     return bodies_;
   }
   const Spheres& spheres() const { return spheres_; }
@@ -223,12 +223,13 @@ class Simulation {
   /// half kick the force pass left it (it was frozen there).
   void wake_flagged();
   double body_energy_j(size_t b) const;
-  /// Fills the lane factors (lane_inv_mass_ and the rest) when the bodies' motions, number
-  /// or order changed since they were filled.
-  void refresh_lane_factors();
-  /// Body b's lanes after its motion changed (freezing and waking one body need
-  /// no whole refill).
-  void refresh_lane_motion(size_t b);
+  /// Fills what is derived from the bodies' masses, motions and order, the spheres'
+  /// contact facts and the lane factors, when the bodies' motions, number or order
+  /// changed since they were filled.
+  void refresh_body_factors();
+  /// Body b's contact facts and lanes after its motion changed (freezing and waking
+  /// one body need no whole refill).
+  void refresh_body_motion(size_t b);
 
   SimulationConfig config_;
   InteractionTable interactions_;
@@ -286,8 +287,22 @@ class Simulation {
   // of body b: 1/m of a dynamic body, 0 for a kinematic one (it drifts and is
   // not kicked), -1 for a frozen one (neither); 1/I; and the weight m g.
   std::vector<double> lane_inv_mass_, lane_inv_inertia_, lane_weight_;
+  // What the force loop reads of a sphere and of its body, but for their positions
+  // and velocities, in one record a sphere: a partner far in memory then costs one
+  // cache line for these, not seven, 7-8% off a step of a 10^5 bed
+  // (docs/performance.md, thirty-first round). Filled with the lane factors.
+  struct alignas(16) SphereContactFacts {
+    double radius_m;
+    double inv_mass_per_kg;  // 1/m of a dynamic body, 0 otherwise: infinite mass for its contacts
+    double mass_kg;
+    double inertia_kg_m2;  // scalar_inertia of its body
+    uint32_t body;
+    uint16_t material;
+    Motion motion;
+  };
+  std::vector<SphereContactFacts> sphere_facts_;
   bool lanes_apply_ = false;        // every body is one sphere, body b's sphere b
-  bool lane_factors_stale_ = true;  // motions, number or order changed since the fill
+  bool body_factors_stale_ = true;  // motions, number or order changed since the fill
 };
 
 }  // namespace snowpile::dem
