@@ -289,8 +289,10 @@ class Simulation {
   std::vector<double> lane_inv_mass_, lane_inv_inertia_, lane_weight_;
   // What the force loop reads of a sphere and of its body, but for their positions
   // and velocities, in one record a sphere: a partner far in memory then costs one
-  // cache line for these, not seven, 7-8% off a step of a 10^5 bed
-  // (docs/performance.md, thirty-first round). Filled with the lane factors.
+  // cache line for these, not seven (8-10% off a step of a 10^5 bed; copied every
+  // pass instead, it cost more than it saved: docs/performance.md, thirty-first
+  // round). These change only with the bodies' number, order or motions, so the
+  // record is filled with the lane factors.
   struct alignas(16) SphereContactFacts {
     double radius_m;
     double inv_mass_per_kg;  // 1/m of a dynamic body, 0 otherwise: infinite mass for its contacts
