@@ -407,6 +407,12 @@ double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* v
   return health;
 }
 
+// A lane's inverse mass (Simulation::lane_inv_mass_): 1/m of a dynamic body, 0 of
+// a kinematic one, -1 of a frozen one.
+double lane_inverse_mass(Motion motion, double inv_mass_per_kg) {
+  return motion == Motion::kDynamic ? inv_mass_per_kg : motion == Motion::kKinematic ? 0.0 : -1.0;
+}
+
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config, InteractionTable interactions)
@@ -963,11 +969,12 @@ void Simulation::refresh_body_factors() {
   lane_weight_.resize(3 * nb);
   for (size_t b = 0; b < nb; ++b) {
     const Vec3 weight = bodies_.mass[b] * config_.gravity_m_s2;
+    const double im = lane_inverse_mass(bodies_.motion[b], bodies_.inv_mass[b]);
     for (size_t c = 0; c < 3; ++c) {
+      lane_inv_mass_[3 * b + c] = im;
       lane_inv_inertia_[3 * b + c] = bodies_.inv_inertia[b];
       lane_weight_[3 * b + c] = weight[c];
     }
-    refresh_body_motion(b);
   }
 }
 
@@ -979,7 +986,7 @@ void Simulation::refresh_body_motion(size_t b) {
     sphere_facts_[i].inv_mass_per_kg = m == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0;
   }
   if (!lanes_apply_) return;
-  const double im = m == Motion::kDynamic ? bodies_.inv_mass[b] : m == Motion::kKinematic ? 0.0 : -1.0;
+  const double im = lane_inverse_mass(m, bodies_.inv_mass[b]);
   for (size_t c = 0; c < 3; ++c) lane_inv_mass_[3 * b + c] = im;
 }
 
