@@ -413,6 +413,12 @@ double lane_inverse_mass(Motion motion, double inv_mass_per_kg) {
   return motion == Motion::kDynamic ? inv_mass_per_kg : motion == Motion::kKinematic ? 0.0 : -1.0;
 }
 
+// A body's inverse mass as its contacts see it (SphereContactFacts): 1/m of a
+// dynamic body, 0 of a frozen or driven one (infinite mass).
+double contact_inverse_mass(Motion motion, double inv_mass_per_kg) {
+  return motion == Motion::kDynamic ? inv_mass_per_kg : 0.0;
+}
+
 }  // namespace
 
 Simulation::Simulation(SimulationConfig config, InteractionTable interactions)
@@ -952,7 +958,7 @@ void Simulation::refresh_body_factors() {
   for (size_t i = 0; i < spheres_.size(); ++i) {
     const uint32_t b = spheres_.body[i];
     sphere_facts_[i] = {spheres_.radius[i],
-                        bodies_.motion[b] == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0,
+                        contact_inverse_mass(bodies_.motion[b], bodies_.inv_mass[b]),
                         bodies_.mass[b],
                         scalar_inertia(bodies_.inertia[b]),
                         b,
@@ -983,7 +989,7 @@ void Simulation::refresh_body_motion(size_t b) {
   const Motion m = bodies_.motion[b];
   for (uint32_t i = bodies_.first_sphere[b]; i < bodies_.first_sphere[b] + bodies_.sphere_count[b]; ++i) {
     sphere_facts_[i].motion = m;
-    sphere_facts_[i].inv_mass_per_kg = m == Motion::kDynamic ? bodies_.inv_mass[b] : 0.0;
+    sphere_facts_[i].inv_mass_per_kg = contact_inverse_mass(m, bodies_.inv_mass[b]);
   }
   if (!lanes_apply_) return;
   const double im = lane_inverse_mass(m, bodies_.inv_mass[b]);
