@@ -490,13 +490,12 @@ size_t Simulation::add_wall(const Wall& wall) {
   // each sphere gains an empty one for the new wall and keeps its own for the others.
   const size_t ns = spheres_.size(), nw = walls_.size();
   ensure_wall_states();
-  std::vector<contact::ContactState> states;
-  states.reserve(ns * (nw + 1));
+  contact::ContactHistories histories;
   for (size_t i = 0; i < ns; ++i) {
-    states.insert(states.end(), wall_states_.begin() + i * nw, wall_states_.begin() + (i + 1) * nw);
-    states.emplace_back();
+    for (size_t w = 0; w < nw; ++w) histories.push_back(wall_histories_, i * nw + w);
+    histories.push_back_empty();
   }
-  wall_states_ = std::move(states);
+  wall_histories_.swap(histories);
   walls_.push_back(wall);
   may_touch_wall_.assign(ns * walls_.size(), 1);
   return walls_.size() - 1;
@@ -560,7 +559,7 @@ void Simulation::update_sphere_positions() {
 
 void Simulation::ensure_wall_states() {
   const size_t need = spheres_.size() * walls_.size();
-  if (wall_states_.size() < need) wall_states_.resize(need);
+  if (wall_histories_.size() < need) wall_histories_.resize(need);
 }
 
 void Simulation::describe_spheres_to_list(size_t first) {
@@ -607,7 +606,7 @@ void Simulation::rebuild_neighbors() {
   may_touch_wall_.resize(ns * nw);
   for (size_t i = 0; i < ns; ++i) {
     for (size_t w = 0; w < nw; ++w) {
-      may_touch_wall_[i * nw + w] = wall_states_[i * nw + w].active ||
+      may_touch_wall_[i * nw + w] = wall_histories_.states[i * nw + w].active ||
                                     wall_proximity(walls_[w], spheres_.pos[i]).distance_m < spheres_.radius[i] + skin;
     }
   }
@@ -780,7 +779,7 @@ void Simulation::compute_forces(bool closing_kick) {
           in.dt_s = dt;
           const auto& pair = interactions_.pair(fi.material, fj.material);
           const bool was_active = state.active;
-          const auto out = contact::evaluate_contact(options, pair, in, state);
+          const auto out = contact::evaluate_contact(options, pair, in, state, neighbors_.rolling_moment(k));
           neighbors_.note_contact(k, state.active);
           if (!out.in_contact) continue;
           ++active;
@@ -809,7 +808,7 @@ void Simulation::compute_forces(bool closing_kick) {
         for (size_t w = 0; w < nw; ++w) {
           if (!may_touch[w]) continue;
           if (fi.motion == Motion::kFrozen) break;
-          auto& state = wall_states_[i * nw + w];
+          auto& state = wall_histories_.states[i * nw + w];
           const WallProximity prox = wall_proximity(walls_[w], pi);
           if (!state.active && prox.distance_m >= ri) continue;
           contact::ContactInput in;
@@ -829,7 +828,8 @@ void Simulation::compute_forces(bool closing_kick) {
           in.rolling_compliance = turns_i ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
           in.dt_s = dt;
           const auto& pair = interactions_.pair(fi.material, walls_[w].material);
-          const auto out = contact::evaluate_contact(options, pair, in, state);
+          const auto out =
+              contact::evaluate_contact(options, pair, in, state, wall_histories_.rolling_moments_n_m[i * nw + w]);
           if (!out.in_contact) continue;
           ++active;
           if (in.overlap_m > max_ratio * ri) max_ratio = in.overlap_m / ri;
@@ -1012,7 +1012,7 @@ std::vector<uint8_t> Simulation::supported_by(const std::vector<size_t>& walls) 
       if (neighbors_.state(k).active) unite(spheres_.body[i], spheres_.body[neighbors_.partner(k)]);
     }
     for (size_t w : walls) {
-      if (w < nw && i * nw + w < wall_states_.size() && wall_states_[i * nw + w].active) {
+      if (w < nw && i * nw + w < wall_histories_.size() && wall_histories_.states[i * nw + w].active) {
         unite(spheres_.body[i], static_cast<uint32_t>(nb));
       }
     }
@@ -1083,7 +1083,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
   std::vector<uint32_t> new_sphere(spheres_.size(), UINT32_MAX);
   Bodies kept_bodies;
   Spheres kept_spheres;
-  std::vector<contact::ContactState> kept_wall_states;
+  contact::ContactHistories kept_wall_histories;
   std::vector<uint8_t> kept_may_touch_wall;
   // The dashpots' velocities, formed in the drift pass before a rebuild may sort
   // the bodies, when there are any.
@@ -1122,7 +1122,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
       kept_spheres.body.push_back(nbi);
       kept_spheres.material.push_back(spheres_.material[s]);
       for (size_t w = 0; w < nw; ++w) {
-        kept_wall_states.push_back(wall_states_[s * nw + w]);
+        kept_wall_histories.push_back(wall_histories_, s * nw + w);
         kept_may_touch_wall.push_back(may_touch_wall_[s * nw + w]);
       }
     }
@@ -1135,7 +1135,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
   bodies_ = std::move(kept_bodies);
   spheres_ = std::move(kept_spheres);
   body_factors_stale_ = true;
-  wall_states_ = std::move(kept_wall_states);
+  wall_histories_.swap(kept_wall_histories);
   may_touch_wall_ = std::move(kept_may_touch_wall);
 }
 
@@ -1306,7 +1306,7 @@ void Simulation::state_fields(Self& self, Archive& ar) {
   ar(b.pos, b.vel, b.force, b.torque, b.omega, b.ang_mom, b.orientation, b.inertia, b.mass, b.volume_radius, b.motion,
      b.first_sphere, b.sphere_count, b.type, b.id);
   ar(s.pos, s.offset, s.radius, s.body, s.material);
-  ar(self.wall_states_, self.vel_est_, self.omega_est_, self.stats_, self.forces_ready_, self.energy_reference_j_,
+  ar(self.wall_histories_, self.vel_est_, self.omega_est_, self.stats_, self.forces_ready_, self.energy_reference_j_,
      self.energy_scale_j_, self.wake_speed_m_s_, self.next_body_id_, self.wake_, self.config_.time_step_s,
      self.steps_since_rebuild_);
 }

@@ -237,8 +237,8 @@ class Simulation {
   Spheres spheres_;
   std::vector<Wall> walls_;
   VerletList neighbors_;
-  std::vector<contact::ContactState> wall_states_;  // sphere-major, walls_.size() per sphere
-  /// Per sphere and wall (i * walls + w, as wall_states_): 0 when the wall was
+  contact::ContactHistories wall_histories_;  // sphere-major, walls_.size() per sphere
+  /// Per sphere and wall (i * walls + w, as wall_histories_): 0 when the wall was
   /// farther than the sphere's radius plus the skin at the last rebuild and the
   /// sphere holds no contact with it, so none can start before the next one (a
   /// wall's distance changes no faster than the sphere moves, at most half the

@@ -273,6 +273,7 @@ void BM_ContactLaw(benchmark::State& state) {
   std::vector<contact::ContactInput> inputs(kContacts);
   std::vector<Breathing> breathing(kContacts);
   std::vector<contact::ContactState> states(kContacts);
+  std::vector<Vec3> rolling_moments(kContacts, Vec3::Zero());
   for (size_t k = 0; k < kContacts; ++k) {
     auto& in = inputs[k];
     const double ny = unit(rng), nx = unit(rng);  // one by one: see Hopper::fill
@@ -304,7 +305,7 @@ void BM_ContactLaw(benchmark::State& state) {
       in.v_rel = b.cos_phase * b.velocity_m_s;
       in.slip_rel = in.v_rel;
       in.omega_rel = b.cos_phase * b.spin_rad_s;
-      total += contact::evaluate_contact(options, pair, in, states[k]).force_on_i;
+      total += contact::evaluate_contact(options, pair, in, states[k], rolling_moments[k]).force_on_i;
     }
     benchmark::DoNotOptimize(total);
   }

@@ -122,12 +122,14 @@ TEST(Jkr, WarmStartedContactGivesTheColdForce) {
   in.dt_s = 1e-8;
   const double unit = JkrAdhesion::overlap_unit_m({kEeffIce, in.r_eff_m, 0.218});
   ContactState carried;
+  Vec3 carried_moment = Vec3::Zero();
   for (double d = 2.0; d > -0.47; d -= 0.013) {
     in.overlap_m = d * unit;
     ContactState fresh;
     fresh.active = 1;
-    const double warm_force = evaluate_contact(options, pair, in, carried).normal_force_n;
-    const double cold_force = evaluate_contact(options, pair, in, fresh).normal_force_n;
+    Vec3 fresh_moment = Vec3::Zero();
+    const double warm_force = evaluate_contact(options, pair, in, carried, carried_moment).normal_force_n;
+    const double cold_force = evaluate_contact(options, pair, in, fresh, fresh_moment).normal_force_n;
     EXPECT_NEAR(warm_force, cold_force, 1e-12 * JkrAdhesion::pulloff_force_n({kEeffIce, in.r_eff_m, 0.218}))
         << d;
   }
@@ -284,16 +286,17 @@ TEST(PairModel, JkrFormsOnTouchOnly) {
   options.restitution = RestitutionKind::kConstant;
   PairParams pair{kEeffIce, effective_shear_modulus(kE, kNu, kE, kNu), 0.218, 0.1, 0.1, 1.0};
   ContactState state;
+  Vec3 rolling_moment = Vec3::Zero();
   ContactInput in{Vec3::UnitZ(), -1e-9, 1.5e-4, 1e-7, 3e-4, 3e-4, Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 1e-15, 1e10, 1e-8};
-  EXPECT_FALSE(evaluate_contact(options, pair, in, state).in_contact);  // approaching, not yet touching
+  EXPECT_FALSE(evaluate_contact(options, pair, in, state, rolling_moment).in_contact);  // approaching, not yet touching
   in.overlap_m = 1e-10;
-  auto out = evaluate_contact(options, pair, in, state);
+  auto out = evaluate_contact(options, pair, in, state, rolling_moment);
   ASSERT_TRUE(out.in_contact);
   EXPECT_LT(out.normal_force_n, 0.0);  // the snap-in pull
   in.overlap_m = -1e-9;  // now attached: stays in contact in negative overlap
-  EXPECT_TRUE(evaluate_contact(options, pair, in, state).in_contact);
+  EXPECT_TRUE(evaluate_contact(options, pair, in, state, rolling_moment).in_contact);
   in.overlap_m = -1e-6;  // far past the end point
-  EXPECT_FALSE(evaluate_contact(options, pair, in, state).in_contact);
+  EXPECT_FALSE(evaluate_contact(options, pair, in, state, rolling_moment).in_contact);
   EXPECT_EQ(state.active, 0);
 }
 
@@ -313,9 +316,10 @@ TEST(PairModel, JkrDashpotsAreEquations24And210AtTheJkrRadius) {
     still.active = 1;
     still.damping_beta = beta;
     ContactState moving = still;
-    const auto at_rest = evaluate_contact(options, pair, in, still);
+    Vec3 still_moment = Vec3::Zero(), moving_moment = Vec3::Zero();
+    const auto at_rest = evaluate_contact(options, pair, in, still, still_moment);
     in.v_rel = Vec3(1e-4, 0.0, -1e-3);  // approaching, and sliding along x
-    const auto out = evaluate_contact(options, pair, in, moving);
+    const auto out = evaluate_contact(options, pair, in, moving, moving_moment);
     ASSERT_TRUE(out.in_contact) << d;
     const double a = out.contact_radius_m;
     // Eqs. 2.4 and 2.10, c = 2 sqrt(5/6) beta sqrt(k m*), written out here.
@@ -376,9 +380,10 @@ TEST(Dmt, PulloffIsTwoPiWR) {
   PairParams pair{kEeffIce, effective_shear_modulus(kE, kNu, kE, kNu), 0.218, 0.1, 0.1, 1.0};
   EXPECT_NEAR(pulloff_force_n(options, pair, 1.5e-4), 2.0 * kPi * 0.218 * 1.5e-4, 1e-15);
   ContactState state;
+  Vec3 rolling_moment = Vec3::Zero();
   ContactInput in{Vec3::UnitZ(), 1e-12, 1.5e-4, 1e-7, 3e-4, 3e-4, Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 1e-15, 1e10, 1e-8};
-  const auto out = evaluate_contact(options, pair, in, state);
+  const auto out = evaluate_contact(options, pair, in, state, rolling_moment);
   EXPECT_NEAR(out.normal_force_n, -2.0 * kPi * 0.218 * 1.5e-4, 1e-9);
   in.overlap_m = -1e-12;  // DMT lets go at zero overlap
-  EXPECT_FALSE(evaluate_contact(options, pair, in, state).in_contact);
+  EXPECT_FALSE(evaluate_contact(options, pair, in, state, rolling_moment).in_contact);
 }

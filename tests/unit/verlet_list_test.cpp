@@ -23,10 +23,12 @@ Spheres touching_row(int count, double r) {
   return s;
 }
 
+// A rolling moment to go with loaded(x), kept apart from the state (ContactHistories).
+Vec3 loaded_moment(double x) { return Vec3(-x, 0.5 * x, 7 * x); }
+
 contact::ContactState loaded(double x) {
   contact::ContactState st;
   st.tangential_spring_m = Vec3(x, 2 * x, 3 * x);
-  st.rolling_moment_n_m = Vec3(-x, 0.5 * x, 7 * x);
   st.damping_beta = 0.25;
   st.jkr_a0_m = 1e-5;
   st.jkr_overlap_per_unit = 3e8;
@@ -44,7 +46,9 @@ TEST(VerletList, RemapTurnsTheHistoryOfAPairWhoseFirstSphereBecomesItsSecond) {
   ASSERT_EQ(list.pair_count(), 2u);
   ASSERT_EQ(list.partner(list.begin(0)), 1u);
   list.state(list.begin(0)) = loaded(1e-7);  // (0,1)
+  list.rolling_moment(list.begin(0)) = loaded_moment(1e-7);
   list.state(list.begin(1)) = loaded(2e-7);  // (1,2)
+  list.rolling_moment(list.begin(1)) = loaded_moment(2e-7);
   // Reverse the row: 0 -> 2, 1 -> 1, 2 -> 0. Pair (0,1) becomes (1,2) seen from
   // the old 1, pair (1,2) becomes (0,1) seen from the old 2.
   list.remap({2, 1, 0}, 3);
@@ -55,9 +59,9 @@ TEST(VerletList, RemapTurnsTheHistoryOfAPairWhoseFirstSphereBecomesItsSecond) {
   const auto& was_12 = list.state(list.begin(0));
   const auto& was_01 = list.state(list.begin(1));
   EXPECT_EQ(was_12.tangential_spring_m, -loaded(2e-7).tangential_spring_m);
-  EXPECT_EQ(was_12.rolling_moment_n_m, -loaded(2e-7).rolling_moment_n_m);
+  EXPECT_EQ(list.rolling_moment(list.begin(0)), -loaded_moment(2e-7));
   EXPECT_EQ(was_01.tangential_spring_m, -loaded(1e-7).tangential_spring_m);
-  EXPECT_EQ(was_01.rolling_moment_n_m, -loaded(1e-7).rolling_moment_n_m);
+  EXPECT_EQ(list.rolling_moment(list.begin(1)), -loaded_moment(1e-7));
   // What belongs to the pair, not to one side, is kept as it was.
   EXPECT_EQ(was_01.damping_beta, 0.25);
   EXPECT_EQ(was_01.jkr_a0_m, 1e-5);
@@ -71,11 +75,12 @@ TEST(VerletList, RemapAfterARemovalKeepsThePairsAsTheyWere) {
   VerletList list(0.1 * r);
   list.rebuild(touching_row(4, r));  // (0,1), (1,2), (2,3)
   list.state(list.begin(2)) = loaded(3e-7);  // (2,3)
+  list.rolling_moment(list.begin(2)) = loaded_moment(3e-7);
   list.remap({0, UINT32_MAX, 1, 2}, 3);      // sphere 1 goes
   ASSERT_EQ(list.pair_count(), 1u);          // only (2,3), now (1,2)
   ASSERT_EQ(list.partner(list.begin(1)), 2u);
   EXPECT_EQ(list.state(list.begin(1)).tangential_spring_m, loaded(3e-7).tangential_spring_m);
-  EXPECT_EQ(list.state(list.begin(1)).rolling_moment_n_m, loaded(3e-7).rolling_moment_n_m);
+  EXPECT_EQ(list.rolling_moment(list.begin(1)), loaded_moment(3e-7));
 }
 
 // Twenty spheres in one tight cluster (every two of them a pair: row i holds 19 - i)

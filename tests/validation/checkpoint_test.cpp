@@ -62,10 +62,9 @@ struct TempDir {
   ~TempDir() { std::filesystem::remove_all(path); }
 };
 
-}  // namespace
-
-TEST(Checkpoint, APourStoppedHalfwayResumesToTheUninterruptedResult) {
-  const auto spec = quick_pour(0.2);
+// Stops `spec` (a 0.2 s pour) at 0.1 s with a checkpoint, resumes it, and expects
+// the uninterrupted run's result to the bit.
+void expect_resumed_run_matches_uninterrupted(const v1::JobSpec& spec) {
   const auto reference = jobs::run_job(spec);
   ASSERT_GT(reference.repose().pile_particle_count(), 20u) << "the test needs a pile";
 
@@ -110,6 +109,24 @@ TEST(Checkpoint, APourStoppedHalfwayResumesToTheUninterruptedResult) {
   EXPECT_EQ(resumed.repose().pile_mass_kg(), reference.repose().pile_mass_kg());
   EXPECT_EQ(resumed.repose().angle_of_repose_deg(), reference.repose().angle_of_repose_deg());
   EXPECT_EQ(resumed.repose().bulk_density_kg_m3(), reference.repose().bulk_density_kg_m3());
+}
+
+}  // namespace
+
+TEST(Checkpoint, APourStoppedHalfwayResumesToTheUninterruptedResult) {
+  expect_resumed_run_matches_uninterrupted(quick_pour(0.2));
+}
+
+TEST(Checkpoint, RollingSpringsResumeAsTheyWere) {
+  // The quick preset's CDT keeps no rolling moment; SDS's springs are history kept
+  // apart from the rest of a contact's (ContactHistories), and must be saved and
+  // loaded with it.
+  auto spec = quick_pour(0.2);
+  auto* contact = spec.mutable_repose()->mutable_contact();
+  contact->set_rolling(v1::ROLLING_SDS);
+  contact->set_sds_rolling_stiffness_n_m(1.31);
+  contact->set_sds_rolling_damping_n_s_m(8.5e-5);
+  expect_resumed_run_matches_uninterrupted(jobs::canonicalize(spec));
 }
 
 TEST(Checkpoint, AnotherSpecsOrADamagedCheckpointIsNotResumed) {

@@ -93,11 +93,12 @@ bool normal_part(const ContactOptions& options, const PairParams& pair, const Co
 }  // namespace
 
 ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& pair, const ContactInput& in,
-                               ContactState& state) {
+                               ContactState& state, Vec3& rolling_moment_n_m) {
   ContactOutput out;
   NormalPart n{};
   if (!normal_part(options, pair, in, state, n)) {
     state = ContactState{};
+    if (keeps_rolling_moment(options.rolling)) rolling_moment_n_m.setZero();
     return out;
   }
   const double v_n = in.v_rel.dot(in.normal);  // > 0: separating
@@ -136,18 +137,18 @@ ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& 
   out.force_on_i = f_n * in.normal + f_t;
 
   if (options.rolling == RollingKind::kNone || pair.rolling_friction <= 0.0) return out;
-  if (options.rolling == RollingKind::kEpsd || options.rolling == RollingKind::kSds) {
+  if (keeps_rolling_moment(options.rolling)) {
     // The rolling springs: on the tangential part of w_i - w_j, capped at mu_r R* N.
     const Vec3 omega_roll = in.omega_rel - in.omega_rel.dot(in.normal) * in.normal;
     const double max_moment = pair.rolling_friction * in.r_eff_m * cap_force;
     Vec3 m;
     if (options.rolling == RollingKind::kSds) {
       const double r2 = in.r_eff_m * in.r_eff_m;
-      m = RollingSds::moment(state.rolling_moment_n_m, in.normal, omega_roll, in.dt_s,
+      m = RollingSds::moment(rolling_moment_n_m, in.normal, omega_roll, in.dt_s,
                              options.sds_rolling_stiffness_n_m * r2, options.sds_rolling_damping_n_s_m * r2, max_moment);
     } else {
       const double k_r = RollingEpsd::stiffness_n_m_rad(n.stiffness_n_m, pair.rolling_friction, in.r_eff_m);
-      m = RollingEpsd::moment(state.rolling_moment_n_m, in.normal, omega_roll, in.dt_s, k_r, in.rolling_inertia_kg_m2,
+      m = RollingEpsd::moment(rolling_moment_n_m, in.normal, omega_roll, in.dt_s, k_r, in.rolling_inertia_kg_m2,
                               options.epsd_damping_ratio, max_moment);
     }
     out.rolling_torque_i = m;

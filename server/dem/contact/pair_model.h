@@ -3,6 +3,7 @@
 /// torques of one contact. Pure function of the contact geometry and its history;
 /// no I/O, no allocation, callable from a test with plain numbers.
 #include <cstdint>
+#include <vector>
 
 #include "server/dem/contact/jkr_adhesion.h"
 #include "server/dem/types.h"
@@ -39,25 +40,75 @@ struct PairParams {
   double restitution = 1.0;  // used with RestitutionKind::kConstant
 };
 
-/// Per-contact history that survives neighbor-list rebuilds.
+/// Per-contact history that survives neighbor-list rebuilds, but for the rolling
+/// springs' moment, which ContactHistories keeps apart: 64 bytes, one cache line,
+/// where with the moment it was 88. A scene whose rolling law keeps no moment (CDT,
+/// every preset's) then streams a third less history a contact, and a large bed
+/// steps 2% faster (docs/performance.md, thirty-second round).
 struct ContactState {
   Vec3 tangential_spring_m = Vec3::Zero();
-  Vec3 rolling_moment_n_m = Vec3::Zero();
   double damping_beta = 0.0;  // fixed at first touch from the restitution law
   double jkr_a0_m = 0.0;      // JKR zero-overlap radius of this pair, kept from first touch (0: not yet)
   double jkr_overlap_per_unit = 0.0;  // R*/a0^2: overlap in JKR units per metre, kept with a0
   double jkr_root = 0.0;      // sqrt of the dimensionless JKR radius last step: Halley's start (0: none)
   uint8_t active = 0;         // touching, or attached (JKR) in negative overlap
 };
+static_assert(sizeof(ContactState) <= 64, "one cache line a contact");
 
-/// The same contact's history seen from its other body: the springs are i's
-/// displacement and moment relative to j, so they change sign; the rest is
-/// the pair's. Needed when renumbering makes j the pair's first index.
-inline ContactState seen_from_other_body(ContactState state) {
-  state.tangential_spring_m = -state.tangential_spring_m;
-  state.rolling_moment_n_m = -state.rolling_moment_n_m;
-  return state;
+/// Whether the rolling law keeps a moment in the contact's history (the springs
+/// of EPSD and SDS); CDT's torque depends on the present motion alone.
+constexpr bool keeps_rolling_moment(RollingKind rolling) {
+  return rolling == RollingKind::kEpsd || rolling == RollingKind::kSds;
 }
+
+/// Contact histories in two parallel arrays: states[k] and the rolling springs'
+/// moment rolling_moments_n_m[k] (zero under a law that keeps none), so that a
+/// contact's loop reads the moment only where its law needs it.
+struct ContactHistories {
+  std::vector<ContactState> states;
+  std::vector<Vec3> rolling_moments_n_m;
+
+  size_t size() const { return states.size(); }
+  /// New histories are empty; kept ones keep their place.
+  void resize(size_t n) {
+    states.resize(n);
+    rolling_moments_n_m.resize(n, Vec3::Zero());
+  }
+  void clear() {
+    states.clear();
+    rolling_moments_n_m.clear();
+  }
+  void push_back(const ContactHistories& from, size_t k) {
+    states.push_back(from.states[k]);
+    rolling_moments_n_m.push_back(from.rolling_moments_n_m[k]);
+  }
+  void push_back_empty() {
+    states.emplace_back();
+    rolling_moments_n_m.emplace_back(Vec3::Zero());
+  }
+  /// History k from `from`'s history k_from.
+  void set(size_t k, const ContactHistories& from, size_t k_from) {
+    states[k] = from.states[k_from];
+    rolling_moments_n_m[k] = from.rolling_moments_n_m[k_from];
+  }
+  void set_empty(size_t k) {
+    states[k] = ContactState{};
+    rolling_moments_n_m[k] = Vec3::Zero();
+  }
+  /// History k from `from`'s k_from seen from the pair's other body: the springs
+  /// are the first body's displacement and moment relative to the second, so they
+  /// change sign; the rest is the pair's. Needed when renumbering makes the
+  /// second body the pair's first.
+  void set_seen_from_other_body(size_t k, const ContactHistories& from, size_t k_from) {
+    set(k, from, k_from);
+    states[k].tangential_spring_m = -states[k].tangential_spring_m;
+    rolling_moments_n_m[k] = -rolling_moments_n_m[k];
+  }
+  void swap(ContactHistories& other) {
+    states.swap(other.states);
+    rolling_moments_n_m.swap(other.rolling_moments_n_m);
+  }
+};
 
 /// Geometry and kinematics of one contact, world frame.
 struct ContactInput {
@@ -84,11 +135,14 @@ struct ContactOutput {
   bool in_contact = false;
 };
 
-/// Evaluates one contact and advances its history. Flattened: gcc kept the
+/// Evaluates one contact and advances its history: `state`, and the rolling
+/// springs' moment where the rolling law keeps one (keeps_rolling_moment; it is
+/// neither read nor written otherwise). Flattened: gcc kept the
 /// tangent-plane turn, the slider and the springs out of line, about a third of
 /// the contact law's time in calls (docs/performance.md, sixth profile round).
 [[gnu::flatten]] ContactOutput evaluate_contact(const ContactOptions& options, const PairParams& pair,
-                                                const ContactInput& in, ContactState& state);
+                                                const ContactInput& in, ContactState& state,
+                                                Vec3& rolling_moment_n_m);
 
 /// The restitution a new contact gets (constant, or Higa eqs. 3.1-3.3 from R* and
 /// the normal impact speed).

@@ -21,11 +21,13 @@ class CheckpointError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// The contact history's fields, in one list for saving and loading.
-template <class State, class Archive>
-void contact_state_fields(State& c, Archive& archive) {
-  archive(c.tangential_spring_m, c.rolling_moment_n_m, c.damping_beta, c.jkr_a0_m, c.jkr_overlap_per_unit, c.jkr_root,
-          c.active);
+/// Contact k's history fields, in one list for saving and loading: the moment
+/// sits where it did when it was part of ContactState, so the file is the same.
+template <class Histories, class Archive>
+void contact_history_fields(Histories& h, size_t k, Archive& archive) {
+  auto& c = h.states[k];
+  archive(c.tangential_spring_m, h.rolling_moments_n_m[k], c.damping_beta, c.jkr_a0_m, c.jkr_overlap_per_unit,
+          c.jkr_root, c.active);
 }
 
 /// Appends plain values and arrays of them to a byte string. `w(a, b, c)` puts
@@ -48,7 +50,10 @@ class StateWriter {
   void put(const Quat& q) {
     for (int k = 0; k < 4; ++k) put(q.coeffs()[k]);
   }
-  void put(const contact::ContactState& c) { contact_state_fields(c, *this); }
+  void put(const contact::ContactHistories& h) {
+    put(static_cast<uint64_t>(h.size()));
+    for (size_t k = 0; k < h.size(); ++k) contact_history_fields(h, k, *this);
+  }
   void put(const std::string& s) {
     put(static_cast<uint64_t>(s.size()));
     bytes_.append(s);
@@ -92,7 +97,14 @@ class StateReader {
   void get(Quat& q) {
     for (int k = 0; k < 4; ++k) get(q.coeffs()[k]);
   }
-  void get(contact::ContactState& c) { contact_state_fields(c, *this); }
+  void get(contact::ContactHistories& h) {
+    uint64_t n = 0;
+    get(n);
+    if (n > bytes_.size() - at_) throw CheckpointError("checkpoint is corrupt: an array longer than the file");
+    h.clear();
+    h.resize(n);
+    for (size_t k = 0; k < n; ++k) contact_history_fields(h, k, *this);
+  }
   void get(std::string& s) {
     uint64_t n = 0;
     get(n);

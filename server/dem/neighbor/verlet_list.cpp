@@ -77,7 +77,7 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
   ++builds_;
   new_offsets_.assign(n + 1, 0);
   new_partners_.clear();
-  new_states_.clear();
+  new_histories_.clear();
   built_pos_ = spheres.pos;
   // The reaches at this build, 0 for a fixed sphere. A reach above skin/2 would
   // outrun the cells.
@@ -89,7 +89,7 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
   if (n == 0) {
     offsets_.swap(new_offsets_);
     partners_.clear();
-    states_.clear();
+    histories_.clear();
     holds_.clear();
     return;
   }
@@ -209,7 +209,7 @@ void VerletList::assemble_rows(size_t n) {
     std::vector<uint32_t> fill(new_offsets_.begin(), new_offsets_.end() - 1);
     for (const auto& pr : found_pairs_) new_partners_[fill[pr.first]++] = pr.second;
   }
-  new_states_.resize(new_partners_.size());
+  new_histories_.resize(new_partners_.size());
   for (size_t i = 0; i < n; ++i) {
     std::sort(new_partners_.begin() + new_offsets_[i], new_partners_.begin() + new_offsets_[i + 1]);
     // Merge with the old sorted partner list of i to carry history over.
@@ -218,12 +218,16 @@ void VerletList::assemble_rows(size_t n) {
     for (uint32_t k = new_offsets_[i]; k < new_offsets_[i + 1]; ++k) {
       const uint32_t j = new_partners_[k];
       while (k_old < k_old_end && partners_[k_old] < j) ++k_old;
-      new_states_[k] = (k_old < k_old_end && partners_[k_old] == j) ? states_[k_old] : contact::ContactState{};
+      if (k_old < k_old_end && partners_[k_old] == j) {
+        new_histories_.set(k, histories_, k_old);
+      } else {
+        new_histories_.set_empty(k);
+      }
     }
   }
   offsets_.swap(new_offsets_);
   partners_.swap(new_partners_);
-  states_.swap(new_states_);
+  histories_.swap(new_histories_);
   note_contacts_from_states();
 }
 
@@ -293,8 +297,8 @@ void VerletList::split_rows(int parts, std::vector<size_t>& bounds) const {
 
 void VerletList::note_contacts_from_states() {
   ++revision_;  // every change of the rows ends here
-  holds_.resize(states_.size());
-  for (size_t k = 0; k < states_.size(); ++k) holds_[k] = states_[k].active;
+  holds_.resize(histories_.size());
+  for (size_t k = 0; k < histories_.size(); ++k) holds_[k] = histories_.states[k].active;
 }
 
 void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count) {
@@ -326,18 +330,22 @@ void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count)
     });
   }
   new_partners_.resize(found_pairs_.size());
-  new_states_.resize(found_pairs_.size());
+  new_histories_.resize(found_pairs_.size());
   for (size_t i = 0; i < new_count; ++i) {
     std::sort(found_pairs_.begin() + new_offsets_[i], found_pairs_.begin() + new_offsets_[i + 1]);
     for (uint32_t k = new_offsets_[i]; k < new_offsets_[i + 1]; ++k) {
       new_partners_[k] = found_pairs_[k].first;
       const uint32_t old_k = found_pairs_[k].second;
-      new_states_[k] = swapped_[old_k] ? contact::seen_from_other_body(states_[old_k]) : states_[old_k];
+      if (swapped_[old_k]) {
+        new_histories_.set_seen_from_other_body(k, histories_, old_k);
+      } else {
+        new_histories_.set(k, histories_, old_k);
+      }
     }
   }
   offsets_.swap(new_offsets_);
   partners_.swap(new_partners_);
-  states_.swap(new_states_);
+  histories_.swap(new_histories_);
   note_contacts_from_states();
   std::vector<Vec3> pos(new_count, Vec3::Zero());
   std::vector<double> reach(new_count, 0.0);
@@ -351,11 +359,11 @@ void VerletList::remap(const std::vector<uint32_t>& new_index, size_t new_count)
 }
 
 void VerletList::save_state(StateWriter& out) const {
-  out(skin_m_, offsets_, partners_, states_, built_pos_, built_reach_, builds_);
+  out(skin_m_, offsets_, partners_, histories_, built_pos_, built_reach_, builds_);
 }
 
 void VerletList::load_state(StateReader& in) {
-  in(skin_m_, offsets_, partners_, states_, built_pos_, built_reach_, builds_);
+  in(skin_m_, offsets_, partners_, histories_, built_pos_, built_reach_, builds_);
   if (built_reach_.size() != built_pos_.size()) {
     throw CheckpointError("checkpoint is corrupt: the neighbor list's reaches differ in length");
   }

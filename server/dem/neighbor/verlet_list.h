@@ -65,14 +65,16 @@ class VerletList {
   uint32_t begin(size_t i) const { return offsets_[i]; }
   uint32_t end(size_t i) const { return offsets_[i + 1]; }
   uint32_t partner(size_t k) const { return partners_[k]; }
-  contact::ContactState& state(size_t k) { return states_[k]; }
-  const contact::ContactState& state(size_t k) const { return states_[k]; }
+  contact::ContactState& state(size_t k) { return histories_.states[k]; }
+  const contact::ContactState& state(size_t k) const { return histories_.states[k]; }
+  Vec3& rolling_moment(size_t k) { return histories_.rolling_moments_n_m[k]; }
+  const Vec3& rolling_moment(size_t k) const { return histories_.rolling_moments_n_m[k]; }
   /// The rows (begin, end), partners and holds flags as arrays, valid until the
   /// next build, append or remap, for a loop that keeps their addresses in
   /// registers. holds()[k]: whether pair k held a contact (touching, or
   /// JKR-attached apart) at the last force pass, state(k).active kept one byte a
   /// pair so that the force loop can pass over the pairs that are apart without
-  /// loading their 88-byte history. Only the force loop makes a contact active,
+  /// loading their 64-byte history. Only the force loop makes a contact active,
   /// and it notes it here.
   const uint32_t* row_offsets() const { return offsets_.data(); }
   const uint32_t* partners() const { return partners_.data(); }
@@ -102,8 +104,8 @@ class VerletList {
   double skin_m_;
   std::vector<uint32_t> offsets_;   // CSR over sphere i: pairs (i, j > i)
   std::vector<uint32_t> partners_;
-  std::vector<contact::ContactState> states_;
-  std::vector<uint8_t> holds_;  // states_[k].active, one byte a pair
+  contact::ContactHistories histories_;
+  std::vector<uint8_t> holds_;  // histories_.states[k].active, one byte a pair
   std::vector<Vec3> built_pos_;
   std::vector<double> built_reach_;  // each sphere's reach at the last build (0: fixed)
   uint64_t builds_ = 0;
@@ -115,7 +117,7 @@ class VerletList {
   };
   std::vector<CellSphere> cell_spheres_;  // rebuild: sorted_'s spheres, in its order
   std::vector<uint32_t> new_offsets_, new_partners_;
-  std::vector<contact::ContactState> new_states_;
+  contact::ContactHistories new_histories_;
   std::vector<std::pair<uint32_t, uint32_t>> found_pairs_;
   std::vector<std::vector<std::pair<uint32_t, uint32_t>>> thread_found_pairs_;  // rebuild: threads after the first
   std::vector<uint8_t> swapped_;  // remap: pairs whose first index becomes the second
