@@ -489,7 +489,7 @@ size_t Simulation::add_wall(const Wall& wall) {
   // The wall contacts' histories are laid out sphere by sphere (i * walls + w):
   // each sphere gains an empty one for the new wall and keeps its own for the others.
   const size_t ns = spheres_.size(), nw = walls_.size();
-  ensure_wall_states();
+  ensure_wall_histories();
   contact::ContactHistories histories;
   for (size_t i = 0; i < ns; ++i) {
     for (size_t w = 0; w < nw; ++w) histories.push_back(wall_histories_, i * nw + w);
@@ -557,7 +557,7 @@ void Simulation::update_sphere_positions() {
   parallel_ranges(body_ranges(threads), threads, [=](size_t b) { place_member_spheres(members, b); });
 }
 
-void Simulation::ensure_wall_states() {
+void Simulation::ensure_wall_histories() {
   const size_t need = spheres_.size() * walls_.size();
   if (wall_histories_.size() < need) wall_histories_.resize(need);
 }
@@ -600,7 +600,7 @@ void Simulation::rebuild_neighbors() {
   describe_spheres_to_list(0);
   neighbors_.rebuild(spheres_, fixed_sphere_, reach_m_, thread_count());
   const size_t ns = spheres_.size();
-  ensure_wall_states();
+  ensure_wall_histories();
   const size_t nw = walls_.size();
   const double skin = neighbors_.skin_m();
   may_touch_wall_.resize(ns * nw);
@@ -635,7 +635,7 @@ void Simulation::compute_forces(bool closing_kick) {
   const size_t nw = walls_.size();
   const double dt = config_.time_step_s;
   const auto& options = config_.contact;
-  ensure_wall_states();
+  ensure_wall_histories();
   refresh_body_factors();
 
   // Velocities the velocity-dependent forces see (see SimulationConfig): estimates
@@ -1090,7 +1090,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
   const bool carry_estimate = vel_est_.size() == bodies_.size();
   std::vector<Vec3> kept_vel_est, kept_omega_est;
   const size_t nw = walls_.size();
-  ensure_wall_states();
+  ensure_wall_histories();
   for (const uint32_t b : order) {
     const uint32_t nbi = static_cast<uint32_t>(kept_bodies.pos.size());
     kept_bodies.pos.push_back(bodies_.pos[b]);

@@ -200,7 +200,7 @@ class Simulation {
   /// too, once its force is whole.
   void compute_forces(bool closing_kick = false);
   void check_energy();
-  void ensure_wall_states();
+  void ensure_wall_histories();
   /// Rebuilds the neighbor list and, with it, which spheres can reach a wall
   /// before the next rebuild; first sorts the bodies by cell when
   /// reorder_interval_builds says so.

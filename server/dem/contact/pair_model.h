@@ -41,10 +41,10 @@ struct PairParams {
 };
 
 /// Per-contact history that survives neighbor-list rebuilds, but for the rolling
-/// springs' moment, which ContactHistories keeps apart: 64 bytes, one cache line,
-/// where with the moment it was 88. A scene whose rolling law keeps no moment (CDT,
-/// every preset's) then streams a third less history a contact, and a large bed
-/// steps 2% faster (docs/performance.md, thirty-second round).
+/// springs' moment, which ContactHistories keeps apart: 64 bytes, a cache line's
+/// worth, where with the moment it was 88. A scene whose rolling law keeps no moment
+/// (CDT, every preset's) then streams a quarter less history a contact, and the 10^5
+/// bed steps 3.5% faster (docs/performance.md, thirty-second round).
 struct ContactState {
   Vec3 tangential_spring_m = Vec3::Zero();
   double damping_beta = 0.0;  // fixed at first touch from the restitution law
@@ -53,7 +53,7 @@ struct ContactState {
   double jkr_root = 0.0;      // sqrt of the dimensionless JKR radius last step: Halley's start (0: none)
   uint8_t active = 0;         // touching, or attached (JKR) in negative overlap
 };
-static_assert(sizeof(ContactState) <= 64, "one cache line a contact");
+static_assert(sizeof(ContactState) <= 64, "a cache line's worth a contact");
 
 /// Whether the rolling law keeps a moment in the contact's history (the springs
 /// of EPSD and SDS); CDT's torque depends on the present motion alone.
