@@ -808,7 +808,8 @@ void Simulation::compute_forces(bool closing_kick) {
         for (size_t w = 0; w < nw; ++w) {
           if (!may_touch[w]) continue;
           if (fi.motion == Motion::kFrozen) break;
-          auto& state = wall_histories_.states[i * nw + w];
+          const size_t h = i * nw + w;
+          auto& state = wall_histories_.states[h];
           const WallProximity prox = wall_proximity(walls_[w], pi);
           if (!state.active && prox.distance_m >= ri) continue;
           contact::ContactInput in;
@@ -828,8 +829,7 @@ void Simulation::compute_forces(bool closing_kick) {
           in.rolling_compliance = turns_i ? in.lever_i_m / in.rolling_inertia_kg_m2 : 0.0;
           in.dt_s = dt;
           const auto& pair = interactions_.pair(fi.material, walls_[w].material);
-          const auto out =
-              contact::evaluate_contact(options, pair, in, state, wall_histories_.rolling_moments_n_m[i * nw + w]);
+          const auto out = contact::evaluate_contact(options, pair, in, state, wall_histories_.rolling_moments_n_m[h]);
           if (!out.in_contact) continue;
           ++active;
           if (in.overlap_m > max_ratio * ri) max_ratio = in.overlap_m / ri;

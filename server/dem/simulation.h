@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "server/dem/clump.h"
+#include "server/dem/contact/histories.h"
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/forces/drag.h"
 #include "server/dem/io/checkpoint.h"

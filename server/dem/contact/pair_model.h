@@ -3,7 +3,6 @@
 /// torques of one contact. Pure function of the contact geometry and its history;
 /// no I/O, no allocation, callable from a test with plain numbers.
 #include <cstdint>
-#include <vector>
 
 #include "server/dem/contact/jkr_adhesion.h"
 #include "server/dem/types.h"
@@ -41,7 +40,7 @@ struct PairParams {
 };
 
 /// Per-contact history that survives neighbor-list rebuilds, but for the rolling
-/// springs' moment, which ContactHistories keeps apart: 64 bytes, a cache line's
+/// springs' moment, which ContactHistories (contact/histories.h) keeps apart: 64 bytes, a cache line's
 /// worth, where with the moment it was 88. A scene whose rolling law keeps no moment
 /// (CDT, every preset's) then streams a quarter less history a contact, and the 10^5
 /// bed steps 3.5% faster (docs/performance.md, thirty-second round).
@@ -60,55 +59,6 @@ static_assert(sizeof(ContactState) <= 64, "a cache line's worth a contact");
 constexpr bool keeps_rolling_moment(RollingKind rolling) {
   return rolling == RollingKind::kEpsd || rolling == RollingKind::kSds;
 }
-
-/// Contact histories in two parallel arrays: states[k] and the rolling springs'
-/// moment rolling_moments_n_m[k] (zero under a law that keeps none), so that a
-/// contact's loop reads the moment only where its law needs it.
-struct ContactHistories {
-  std::vector<ContactState> states;
-  std::vector<Vec3> rolling_moments_n_m;
-
-  size_t size() const { return states.size(); }
-  /// New histories are empty; kept ones keep their place.
-  void resize(size_t n) {
-    states.resize(n);
-    rolling_moments_n_m.resize(n, Vec3::Zero());
-  }
-  void clear() {
-    states.clear();
-    rolling_moments_n_m.clear();
-  }
-  void push_back(const ContactHistories& from, size_t k) {
-    states.push_back(from.states[k]);
-    rolling_moments_n_m.push_back(from.rolling_moments_n_m[k]);
-  }
-  void push_back_empty() {
-    states.emplace_back();
-    rolling_moments_n_m.emplace_back(Vec3::Zero());
-  }
-  /// History k from `from`'s history k_from.
-  void set(size_t k, const ContactHistories& from, size_t k_from) {
-    states[k] = from.states[k_from];
-    rolling_moments_n_m[k] = from.rolling_moments_n_m[k_from];
-  }
-  void set_empty(size_t k) {
-    states[k] = ContactState{};
-    rolling_moments_n_m[k] = Vec3::Zero();
-  }
-  /// History k from `from`'s k_from seen from the pair's other body: the springs
-  /// are the first body's displacement and moment relative to the second, so they
-  /// change sign; the rest is the pair's. Needed when renumbering makes the
-  /// second body the pair's first.
-  void set_seen_from_other_body(size_t k, const ContactHistories& from, size_t k_from) {
-    set(k, from, k_from);
-    states[k].tangential_spring_m = -states[k].tangential_spring_m;
-    rolling_moments_n_m[k] = -rolling_moments_n_m[k];
-  }
-  void swap(ContactHistories& other) {
-    states.swap(other.states);
-    rolling_moments_n_m.swap(other.rolling_moments_n_m);
-  }
-};
 
 /// Geometry and kinematics of one contact, world frame.
 struct ContactInput {

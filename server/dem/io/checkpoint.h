@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "server/dem/contact/histories.h"
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/types.h"
 

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "server/dem/contact/histories.h"
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/io/checkpoint.h"
 #include "server/dem/particles.h"
