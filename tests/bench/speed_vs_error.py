@@ -10,7 +10,7 @@ bulk density against the seed-to-seed spread.
 
 Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
 without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
-step fraction) and `fidelity` (what `quick` costs in angle against full
+step fraction, integrator) and `fidelity` (what `quick` costs in angle against full
 stiffness on its own scene, and against the thesis scene at its own stiffness).
 Each run is one line of JSON in the --cache file, so a study can be stopped and
 resumed. The plot is Δ angle against speed-up with the reference's seed spread as a
@@ -72,6 +72,14 @@ STUDIES = {
                                                 "repose.numerics.min_steps_per_contact=5"], [1, 2]),
         ("step 0.4 + freezing + drag off", ["repose.numerics.time_step_fraction=0.4", "repose.drag=false",
                                             "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+        # Classic velocity Verlet: the dashpots see half-step velocities, and the
+        # springs' slip is the same relative velocity, not one of its own (the
+        # settled beds run 16-17% faster so: docs/performance.md, thirty-third round).
+        ("classic velocity Verlet", ["repose.freezing.enabled=false",
+                                     "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"], [1, 2]),
+        ("step 0.4 + freezing + drag off + classic Verlet",
+         ["repose.numerics.time_step_fraction=0.4", "repose.drag=false", "repose.numerics.min_steps_per_contact=5",
+          "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"], [1, 2]),
     ]),
     # quick differs from thesis in stiffness (E/1000) and in scene (10 mm platform,
     # 20 mm fall, 8,000 grains/s against 25 mm, 30 mm, 50,000/s). The thesis scene at
@@ -256,7 +264,7 @@ def write_plot(study, table, path):
         own_sd = row["angle_sd_deg"] if row["seeds"] > 1 else ref_sd
         err = 0.0 if row is ref else math.sqrt(own_sd ** 2 / row["seeds"] + ref_sd ** 2 / ref["seeds"])
         points.append((row, err))
-    width, height, left, right, top, bottom = 760, 420, 64, 300, 40, 48
+    width, height, left, right, top, bottom = 800, 420, 64, 340, 40, 48
     pw, ph = width - left - right, height - top - bottom
     xs = [math.log10(r["speedup"]) for r, _ in points]
     x0, x1 = min(xs + [0.0]) - 0.1, max(xs + [0.0]) + 0.1
