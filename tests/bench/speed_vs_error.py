@@ -10,8 +10,10 @@ bulk density against the seed-to-seed spread.
 
 Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
 without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
-step fraction, integrator) and `fidelity` (what `quick` costs in angle against full
-stiffness on its own scene, and against the thesis scene at its own stiffness).
+step fraction, integrator), `integrator` (classic velocity Verlet against the
+synchronized default at full stiffness on quick's scene) and `fidelity` (what
+`quick` costs in angle against full stiffness on its own scene, and against the
+thesis scene at its own stiffness).
 Each run is one line of JSON in the --cache file, so a study can be stopped and
 resumed. The plot is Δ angle against speed-up with the reference's seed spread as a
 band; --from-table draws it from a table written before, without running anything."""
@@ -80,6 +82,12 @@ STUDIES = {
         ("step 0.4 + freezing + drag off + classic Verlet",
          ["repose.numerics.time_step_fraction=0.4", "repose.drag=false", "repose.numerics.min_steps_per_contact=5",
           "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"], [1, 2]),
+    ]),
+    # The integrator at full stiffness, where contacts are most of the work:
+    # classic velocity Verlet against the synchronized default, on quick's scene.
+    "integrator": (QUICK, ("quick scene, full E", ["repose.numerics.youngs_modulus_scale=1"]), [1, 2, 3], [
+        ("quick scene, full E, classic Verlet", ["repose.numerics.youngs_modulus_scale=1",
+                                                 "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"], [1, 2, 3]),
     ]),
     # quick differs from thesis in stiffness (E/1000) and in scene (10 mm platform,
     # 20 mm fall, 8,000 grains/s against 25 mm, 30 mm, 50,000/s). The thesis scene at
