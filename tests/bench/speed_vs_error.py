@@ -33,6 +33,10 @@ CLI = os.path.join(os.environ.get("SNOWPILE_BUILD_DIR", os.path.join(ROOT, "buil
 SMALL = ["--spec", os.path.join(ROOT, "tests", "bench", "small_pile.json")]
 QUICK = ["--preset", "quick"]
 THESIS = ["--preset", "thesis"]
+FULL_E = "repose.numerics.youngs_modulus_scale=1"
+CLASSIC_VERLET = "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"
+# The full-stiffness reference of the `integrator` and `fidelity` studies.
+FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
 # Table 4.1's works of adhesion, the presets' ice-ice and ice-ASA defaults (J/m^2).
 GAMMA_ICE_ICE, GAMMA_ICE_ASA = 0.218, 0.117
 
@@ -77,36 +81,32 @@ STUDIES = {
         # Classic velocity Verlet: the dashpots see half-step velocities, and the
         # springs' slip is the same relative velocity, not one of its own (the
         # settled beds run 16-17% faster so: docs/performance.md, thirty-third round).
-        ("classic velocity Verlet", ["repose.freezing.enabled=false",
-                                     "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"], [1, 2]),
+        ("classic velocity Verlet", ["repose.freezing.enabled=false", CLASSIC_VERLET], [1, 2]),
         ("step 0.4 + freezing + drag off + classic Verlet",
          ["repose.numerics.time_step_fraction=0.4", "repose.drag=false", "repose.numerics.min_steps_per_contact=5",
-          "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"], [1, 2]),
+          CLASSIC_VERLET], [1, 2]),
     ]),
     # The integrator at full stiffness, where contacts are most of the work:
     # classic velocity Verlet against the synchronized default, on quick's scene.
-    "integrator": (QUICK, ("quick scene, full E", ["repose.numerics.youngs_modulus_scale=1"]), [1, 2, 3], [
-        ("quick scene, full E, classic Verlet", ["repose.numerics.youngs_modulus_scale=1",
-                                                 "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"], [1, 2, 3]),
+    "integrator": (QUICK, FULL_E_REFERENCE, [1, 2, 3], [
+        ("quick scene, full E, classic Verlet", [FULL_E, CLASSIC_VERLET], [1, 2, 3]),
     ]),
     # quick differs from thesis in stiffness (E/1000) and in scene (10 mm platform,
     # 20 mm fall, 8,000 grains/s against 25 mm, 30 mm, 50,000/s). The thesis scene at
     # full E is hours a seed (docs/performance.md), so each difference is measured
     # alone: full E on quick's scene, and thesis's scene at quick's stiffness (with
     # quick's overlap limit, which E/1000 needs).
-    "fidelity": (QUICK, ("quick scene, full E", ["repose.numerics.youngs_modulus_scale=1"]), [1, 2, 3, 4, 5], [
+    "fidelity": (QUICK, FULL_E_REFERENCE, [1, 2, 3, 4, 5], [
         ("quick scene, E/10", ["repose.numerics.youngs_modulus_scale=0.1"], [1, 2]),
         ("quick scene, E/100", ["repose.numerics.youngs_modulus_scale=0.01"], [1, 2]),
         ("quick (E/1000)", [], [1, 2, 3]),
         # The shortcuts that keep the stiffness, together (the fastest inside the
         # spread on the E/1000 scene, `shortcuts` study), and each alone.
-        ("full E, step 0.4 Rayleigh + drag off", ["repose.numerics.youngs_modulus_scale=1",
-                                                 "repose.numerics.time_step_fraction=0.4", "repose.drag=false",
+        ("full E, step 0.4 Rayleigh + drag off", [FULL_E, "repose.numerics.time_step_fraction=0.4", "repose.drag=false",
                                                  "repose.numerics.min_steps_per_contact=5"], [1, 2, 3, 4, 5]),
-        ("full E, step 0.4 Rayleigh", ["repose.numerics.youngs_modulus_scale=1",
-                                       "repose.numerics.time_step_fraction=0.4",
+        ("full E, step 0.4 Rayleigh", [FULL_E, "repose.numerics.time_step_fraction=0.4",
                                        "repose.numerics.min_steps_per_contact=5"], [1, 2, 3]),
-        ("full E, drag off", ["repose.numerics.youngs_modulus_scale=1", "repose.drag=false"], [1, 2, 3]),
+        ("full E, drag off", [FULL_E, "repose.drag=false"], [1, 2, 3]),
         # Eq. 3.4 scales Γ, and the pull-off force with it, by s^(2/5): these keep both.
         ("quick scene, E/10, pull-off kept", pulloff_kept(0.1), [1, 2]),
         ("quick scene, E/100, pull-off kept", pulloff_kept(0.01), [1, 2]),

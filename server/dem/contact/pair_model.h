@@ -40,10 +40,11 @@ struct PairParams {
 };
 
 /// Per-contact history that survives neighbor-list rebuilds, but for the rolling
-/// springs' moment, which ContactHistories (contact/histories.h) keeps apart: 64 bytes, a cache line's
-/// worth, where with the moment it was 88. A scene whose rolling law keeps no moment
-/// (CDT, every preset's) then streams a quarter less history a contact, and the 10^5
-/// bed steps 3.5% faster (docs/performance.md, thirty-second round).
+/// springs' moment, which ContactHistories (contact/histories.h) keeps apart: 64
+/// bytes, a cache line's worth, where with the moment it was 88. A scene whose
+/// rolling law keeps no moment (CDT, every preset's) then streams a quarter less
+/// history a contact, and the 10^5 bed steps 3.5% faster (docs/performance.md,
+/// thirty-second round).
 struct ContactState {
   Vec3 tangential_spring_m = Vec3::Zero();
   double damping_beta = 0.0;  // fixed at first touch from the restitution law
