@@ -1031,6 +1031,23 @@ size_t Simulation::frozen_count() const {
   return static_cast<size_t>(std::count(bodies_.motion.begin(), bodies_.motion.end(), Motion::kFrozen));
 }
 
+double Simulation::mean_coordination() const {
+  const auto dynamic = [&](uint32_t body) { return bodies_.motion[body] == Motion::kDynamic ? 1u : 0u; };
+  const size_t nw = walls_.size();
+  uint64_t contact_ends = 0;
+  for (size_t i = 0; i < spheres_.size() && i < neighbors_.sphere_count(); ++i) {
+    const uint32_t bi = spheres_.body[i];
+    for (uint32_t k = neighbors_.begin(i); k < neighbors_.end(i); ++k) {
+      if (neighbors_.state(k).active) contact_ends += dynamic(bi) + dynamic(spheres_.body[neighbors_.partner(k)]);
+    }
+    for (size_t w = 0; w < nw && i * nw + w < wall_histories_.size(); ++w) {
+      if (wall_histories_.states[i * nw + w].active) contact_ends += dynamic(bi);
+    }
+  }
+  const auto moving = static_cast<size_t>(std::count(bodies_.motion.begin(), bodies_.motion.end(), Motion::kDynamic));
+  return moving > 0 ? static_cast<double>(contact_ends) / static_cast<double>(moving) : 0.0;
+}
+
 void Simulation::remove_flagged(const std::vector<uint8_t>& flags) {
   std::vector<uint32_t> kept;
   kept.reserve(bodies_.size());

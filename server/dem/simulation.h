@@ -145,6 +145,11 @@ class Simulation {
   /// Wake speed: a frozen body wakes when a contact partner moves faster than this.
   void set_wake_speed(double speed_m_s) { wake_speed_m_s_ = speed_m_s; }
   size_t frozen_count() const;
+  /// Mean coordination number of the moving (dynamic) bodies at the last force
+  /// pass: each contact counts once for each dynamic body in it, so a wall, a
+  /// frozen or a driven partner adds to one side only, and only dynamic bodies are
+  /// averaged over (0 when there are none). EDEM's adaptive step reads it.
+  double mean_coordination() const;
   /// Pairs in the neighbor list (touching or not) since its last build or append.
   size_t listed_pairs() const { return neighbors_.pair_count(); }
 

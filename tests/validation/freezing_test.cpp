@@ -43,3 +43,31 @@ TEST(Freezing, StillBodyFreezesAndAMovingOneWakesIt) {
   EXPECT_TRUE(woke);
   EXPECT_GT((sim.bodies().pos[0] - frozen_at).norm(), 1e-9);
 }
+
+// EDEM's coordination number, which its adaptive step reads: contacts per moving
+// body. B rests on the floor between A, on top of it, and C, frozen beside it on
+// the same floor. A has one contact, B three (the floor, A and C), and C, frozen,
+// is not averaged: (1 + 3) / 2 = 2. Counting each of the step's three contacts for
+// two bodies over the two not frozen, as the adaptive step did, gives 3.
+TEST(Freezing, CoordinationCountsTheContactsOfMovingBodiesOnly) {
+  const MaterialProps ice{"ice", 9.7e9 * 1e-3, 0.31, 920.0};
+  SimulationConfig c;
+  const double r = 300e-6;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
+  InteractionTable table({ice});
+  table.set(0, 0, {0.0, 0.3, 0.1, 0.5});
+  Simulation sim(c, table);
+  sim.add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 0});
+  const double z = 0.99 * r, gap = 1.98 * r;  // every touching pair overlaps by 1% of r
+  sim.add_sphere(Vec3(0, 0, z), Vec3::Zero(), r, 0);
+  sim.add_sphere(Vec3(0, 0, z + gap), Vec3::Zero(), r, 0);
+  const uint32_t frozen = sim.add_sphere(Vec3(gap, 0, z), Vec3::Zero(), r, 0);
+  sim.step();
+  ASSERT_EQ(sim.stats().active_contacts, 4u);  // A-B, B-C, B-floor, C-floor
+  sim.set_wake_speed(1.0);  // B presses on C at far less: C stays frozen
+  sim.freeze(frozen);
+  sim.step();
+  ASSERT_EQ(sim.frozen_count(), 1u);
+  ASSERT_EQ(sim.stats().active_contacts, 3u);  // a frozen grain's wall contact is not evaluated
+  EXPECT_EQ(sim.mean_coordination(), 2.0);
+}

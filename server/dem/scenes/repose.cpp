@@ -159,10 +159,8 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     sim.step();
     if (adaptive && sim.config().time_step_s > small_step_s) ++out.large_steps;
     if (adaptive && (sim.stats().steps & 63u) == 0) {
-      // Mean contacts per moving particle: each contact counts for both sides.
-      const double moving = static_cast<double>(sim.bodies().size() - sim.frozen_count());
-      const double coordination = moving > 0.0 ? 2.0 * sim.stats().active_contacts / moving : 0.0;
-      sim.set_time_step(coordination < config.adaptive_coordination ? config.large_time_step_s : small_step_s);
+      sim.set_time_step(sim.mean_coordination() < config.adaptive_coordination ? config.large_time_step_s
+                                                                                : small_step_s);
     }
     freezer.update(sim);
     const double t = sim.time_s();
