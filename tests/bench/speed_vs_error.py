@@ -11,7 +11,8 @@ bulk density against the seed-to-seed spread.
 Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
 without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
 step fraction, integrator), `integrator` (classic velocity Verlet against the
-synchronized default at full stiffness on quick's scene) and `fidelity` (what
+synchronized default at full stiffness on quick's scene), `timestep` (EDEM's adaptive
+step and a fixed 0.4 of Rayleigh against 0.2 there) and `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
 thesis scene at its own stiffness).
 Each run is one line of JSON in the --cache file, so a study can be stopped and
@@ -37,6 +38,10 @@ FULL_E = "repose.numerics.youngs_modulus_scale=1"
 CLASSIC_VERLET = "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"
 # The full-stiffness reference of the `integrator` and `fidelity` studies.
 FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
+# EDEM's 0.4 of Rayleigh leaves 7 steps in the fastest Hertz contact: our check
+# asks for 10 unless told otherwise.
+STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", "repose.numerics.min_steps_per_contact=5"]
+ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", "repose.numerics.min_steps_per_contact=5"]
 # Table 4.1's works of adhesion, the presets' ice-ice and ice-ASA defaults (J/m^2).
 GAMMA_ICE_ICE, GAMMA_ICE_ASA = 0.218, 0.117
 
@@ -67,29 +72,29 @@ STUDIES = {
     "shortcuts": (QUICK, ("quick, freezing off", ["repose.freezing.enabled=false"]), [1, 2, 3], [
         ("quick (freezing on)", [], [1, 2]),
         ("drag off", ["repose.freezing.enabled=false", "repose.drag=false"], [1, 2]),
-        # EDEM's 0.4 of Rayleigh leaves 7 steps in the fastest Hertz contact: our
-        # check asks for 10 unless told otherwise.
         ("step 0.3 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.3",
                                "repose.numerics.min_steps_per_contact=5"], [1, 2]),
-        ("step 0.4 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.4",
-                               "repose.numerics.min_steps_per_contact=5"], [1, 2]),
-        ("adaptive 0.4 / 0.2 Rayleigh (EDEM)", ["repose.freezing.enabled=false",
-                                                "repose.numerics.adaptive_time_step_fraction=0.4",
-                                                "repose.numerics.min_steps_per_contact=5"], [1, 2]),
-        ("step 0.4 + freezing + drag off", ["repose.numerics.time_step_fraction=0.4", "repose.drag=false",
-                                            "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+        ("step 0.4 Rayleigh", ["repose.freezing.enabled=false", *STEP_0_4], [1, 2]),
+        ("adaptive 0.4 / 0.2 Rayleigh (EDEM)", ["repose.freezing.enabled=false", *ADAPTIVE_STEP], [1, 2]),
+        ("step 0.4 + freezing + drag off", [*STEP_0_4, "repose.drag=false"], [1, 2]),
         # Classic velocity Verlet: the dashpots see half-step velocities, and the
         # springs' slip is the same relative velocity, not one of its own (the
         # settled beds run 16-17% faster so: docs/performance.md, thirty-third round).
         ("classic velocity Verlet", ["repose.freezing.enabled=false", CLASSIC_VERLET], [1, 2]),
         ("step 0.4 + freezing + drag off + classic Verlet",
-         ["repose.numerics.time_step_fraction=0.4", "repose.drag=false", "repose.numerics.min_steps_per_contact=5",
-          CLASSIC_VERLET], [1, 2]),
+         [*STEP_0_4, "repose.drag=false", CLASSIC_VERLET], [1, 2]),
     ]),
     # The integrator at full stiffness, where contacts are most of the work:
     # classic velocity Verlet against the synchronized default, on quick's scene.
     "integrator": (QUICK, FULL_E_REFERENCE, [1, 2, 3], [
         ("quick scene, full E, classic Verlet", [FULL_E, CLASSIC_VERLET], [1, 2, 3]),
+    ]),
+    # The step at full stiffness, where the pile's contacts are most of the work:
+    # EDEM's adaptive 0.4 / 0.2 of Rayleigh (the larger step below four contacts a
+    # moving grain) and a fixed 0.4, against the preset's 0.2.
+    "timestep": (QUICK, FULL_E_REFERENCE, [1, 2, 3], [
+        ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
+        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], [1, 2, 3]),
     ]),
     # quick differs from thesis in stiffness (E/1000) and in scene (10 mm platform,
     # 20 mm fall, 8,000 grains/s against 25 mm, 30 mm, 50,000/s). The thesis scene at
@@ -102,10 +107,8 @@ STUDIES = {
         ("quick (E/1000)", [], [1, 2, 3]),
         # The shortcuts that keep the stiffness, together (the fastest inside the
         # spread on the E/1000 scene, `shortcuts` study), and each alone.
-        ("full E, step 0.4 Rayleigh + drag off", [FULL_E, "repose.numerics.time_step_fraction=0.4", "repose.drag=false",
-                                                 "repose.numerics.min_steps_per_contact=5"], [1, 2, 3, 4, 5]),
-        ("full E, step 0.4 Rayleigh", [FULL_E, "repose.numerics.time_step_fraction=0.4",
-                                       "repose.numerics.min_steps_per_contact=5"], [1, 2, 3]),
+        ("full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, "repose.drag=false"], [1, 2, 3, 4, 5]),
+        ("full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], [1, 2, 3]),
         ("full E, drag off", [FULL_E, "repose.drag=false"], [1, 2, 3]),
         # Eq. 3.4 scales Γ, and the pull-off force with it, by s^(2/5): these keep both.
         ("quick scene, E/10, pull-off kept", pulloff_kept(0.1), [1, 2]),
