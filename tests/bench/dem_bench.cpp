@@ -107,13 +107,16 @@ void BM_SettledBed(benchmark::State& state) {
   const uint64_t steps0 = sim.stats().particle_steps;
   for (auto _ : state) sim.step();
   const double particle_steps = static_cast<double>(sim.stats().particle_steps - steps0);
-  const double contacts_per_particle = 2.0 * sim.stats().active_contacts / static_cast<double>(count);
   state.counters["particle_steps_per_s"] = per_second(particle_steps);
-  state.counters["contacts_per_particle"] = contacts_per_particle;
+  // The coordination number (a wall contact counts once, for its grain); until the
+  // thirty-fourth round this counter was twice the contacts over the particles,
+  // which counted each wall contact twice (docs/performance.md).
+  state.counters["contacts_per_particle"] = sim.mean_coordination();
   // The beds differ in contacts a particle (a small bed has more of its grains on
   // its faces): a contact costs most of a step, so this rate shows what the size
   // alone does (the last step's contacts; a bed at rest keeps them).
-  state.counters["contact_steps_per_s"] = per_second(0.5 * contacts_per_particle * particle_steps);
+  const double contacts = static_cast<double>(sim.stats().active_contacts);
+  state.counters["contact_steps_per_s"] = per_second(contacts * particle_steps / static_cast<double>(count));
 }
 BENCHMARK(BM_SettledBed)
     ->ArgNames({"particles", "threads", "shuffled", "reorder"})
