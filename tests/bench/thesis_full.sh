@@ -61,7 +61,10 @@ EOF
 }
 if [ "$summary" = 1 ]; then summarize; exit 0; fi
 
-daemon_pid() { pgrep -f "snowpiled --listen $server" | head -1 || true; }
+# The daemon's own command line only: a `pgrep -f` of the same words elsewhere (a
+# script stopping the daemon for a timing) would match too, and vanish before its
+# /proc entry is read.
+daemon_pid() { pgrep -f "^([^ ]*/)?snowpiled --listen $server" | head -1 || true; }
 if [ ! -x bin/snowpiled ]; then
   cp "$here/build/server/app/snowpiled" "$here/build/client/snowpile" bin/
   git -C "$here" rev-parse HEAD > bin/REVISION
@@ -86,7 +89,7 @@ tck=$(getconf CLK_TCK)
 while true; do
   pid=$(daemon_pid)
   cpu=NA
-  [ -n "$pid" ] && cpu=$(awk -v t="$tck" '{print ($14 + $15) / t}' "/proc/$pid/stat")
+  [ -n "$pid" ] && cpu=$(awk -v t="$tck" '{print ($14 + $15) / t}' "/proc/$pid/stat" 2>/dev/null || echo NA)
   state=$(bin/snowpile status "$job" --server "$server" --json 2>/dev/null | python3 -c "
 import json, sys
 d = json.load(sys.stdin)
