@@ -92,9 +92,9 @@ STUDIES = {
     # The step at full stiffness, where the pile's contacts are most of the work:
     # EDEM's adaptive 0.4 / 0.2 of Rayleigh (the larger step below four contacts a
     # moving grain) and a fixed 0.4, against the preset's 0.2.
-    "timestep": (QUICK, FULL_E_REFERENCE, [1, 2, 3], [
+    "timestep": (QUICK, FULL_E_REFERENCE, [1, 2, 3, 4, 5], [
         ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
-        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], [1, 2, 3]),
+        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], [1, 2, 3, 4, 5]),
     ]),
     # quick differs from thesis in stiffness (E/1000) and in scene (10 mm platform,
     # 20 mm fall, 8,000 grains/s against 25 mm, 30 mm, 50,000/s). The thesis scene at
