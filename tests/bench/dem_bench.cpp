@@ -108,9 +108,7 @@ void BM_SettledBed(benchmark::State& state) {
   for (auto _ : state) sim.step();
   const double particle_steps = static_cast<double>(sim.stats().particle_steps - steps0);
   state.counters["particle_steps_per_s"] = per_second(particle_steps);
-  // The coordination number (a wall contact counts once, for its grain); until the
-  // thirty-fourth round this counter was twice the contacts over the particles,
-  // which counted each wall contact twice (docs/performance.md).
+  // The coordination number: a wall contact counts once, for its grain.
   state.counters["contacts_per_particle"] = sim.mean_coordination();
   // The beds differ in contacts a particle (a small bed has more of its grains on
   // its faces): a contact costs most of a step, so this rate shows what the size

@@ -40,8 +40,9 @@ CLASSIC_VERLET = "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"
 FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
 # EDEM's 0.4 of Rayleigh leaves 7 steps in the fastest Hertz contact: our check
 # asks for 10 unless told otherwise.
-STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", "repose.numerics.min_steps_per_contact=5"]
-ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", "repose.numerics.min_steps_per_contact=5"]
+FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
+STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
+ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 # Table 4.1's works of adhesion, the presets' ice-ice and ice-ASA defaults (J/m^2).
 GAMMA_ICE_ICE, GAMMA_ICE_ASA = 0.218, 0.117
 
@@ -73,7 +74,7 @@ STUDIES = {
         ("quick (freezing on)", [], [1, 2]),
         ("drag off", ["repose.freezing.enabled=false", "repose.drag=false"], [1, 2]),
         ("step 0.3 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.3",
-                               "repose.numerics.min_steps_per_contact=5"], [1, 2]),
+                               FIVE_STEPS_PER_CONTACT], [1, 2]),
         ("step 0.4 Rayleigh", ["repose.freezing.enabled=false", *STEP_0_4], [1, 2]),
         ("adaptive 0.4 / 0.2 Rayleigh (EDEM)", ["repose.freezing.enabled=false", *ADAPTIVE_STEP], [1, 2]),
         ("step 0.4 + freezing + drag off", [*STEP_0_4, "repose.drag=false"], [1, 2]),
