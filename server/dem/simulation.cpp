@@ -783,7 +783,7 @@ void Simulation::compute_forces(bool closing_kick) {
           neighbors_.note_contact(k, state.active);
           if (!out.in_contact) continue;
           ++active;
-          if (frozen_i != frozen_j && (!was_active || in.v_rel.norm() > wake_speed_m_s_)) {
+          if (frozen_i != frozen_j && wake_on_contact_ && (!was_active || in.v_rel.norm() > wake_speed_m_s_)) {
             // A moving body hits or rubs a frozen one: it wakes next step.
   #pragma omp atomic write
             wake_[frozen_i ? bi : bj] = 1;

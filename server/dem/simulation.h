@@ -144,6 +144,10 @@ class Simulation {
   void freeze(uint32_t body);
   /// Wake speed: a frozen body wakes when a contact partner moves faster than this.
   void set_wake_speed(double speed_m_s) { wake_speed_m_s_ = speed_m_s; }
+  /// false: a frozen body stays frozen whatever touches it (EDEM's dynamic domain,
+  /// where only re-entering the domain unfreezes a particle). Not in the checkpoint:
+  /// the scene sets it from its spec, as it builds the walls.
+  void set_wake_on_contact(bool wake) { wake_on_contact_ = wake; }
   size_t frozen_count() const;
   /// Mean coordination number of the moving (dynamic) bodies at the last force
   /// pass: each contact counts once for each dynamic body in it, so a wall, a
@@ -283,6 +287,7 @@ class Simulation {
   double energy_reference_j_ = 0.0;  // E at start plus energy put in since
   double energy_scale_j_ = 0.0;
   double wake_speed_m_s_ = 0.0;
+  bool wake_on_contact_ = true;
   uint64_t next_body_id_ = 0;
   uint64_t steps_since_rebuild_ = 0;
   std::vector<uint8_t> wake_;  // frozen bodies touched by a moving one this step

@@ -53,6 +53,8 @@ inline constexpr Range kCube{0.0, 0.5, true, false, "m"};
 inline constexpr Range kRestingSpeed{0.0, 100.0, true, false, "m/s"};
 inline constexpr Range kFrameInterval{0.0, 100.0, false, false, "s"};
 inline constexpr Range kPlatformGrainRadius{0.0, 0.05, false, false, "m"};
+inline constexpr Range kDomainHalfWidth{0.0, 0.5, false, false, "m"};
+inline constexpr Range kDomainFloor{-0.5, 1.0, false, false, "m"};
 inline constexpr Range kReposeMaxTime{0.0, 100.0, true, false, "s"};
 inline constexpr Range kStartFraction{0.0, 1.0, false, true, ""};  // where a window starts: below its end
 

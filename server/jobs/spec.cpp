@@ -377,6 +377,8 @@ void repose_defaults(v1::ReposeScene& t) {
   if (!f.has_check_interval_s()) f.set_check_interval_s(0.01);
   if (!f.has_checks()) f.set_checks(3);
   if (!f.has_displacement_fraction()) f.set_displacement_fraction(0.01);
+  if (!f.has_domain_half_width_m()) f.set_domain_half_width_m(0.0);
+  if (!f.has_domain_floor_m()) f.set_domain_floor_m(0.0);
   auto& stop = *t.mutable_stop();
   if (!stop.has_max_time_s()) stop.set_max_time_s(1.5);
   if (!stop.has_mass_window_s()) stop.set_mass_window_s(0.1);
@@ -446,6 +448,13 @@ void validate_repose(const v1::ReposeScene& t) {
   check_range(p + ".freezing.check_interval_s", t.freezing().check_interval_s(), kCheckInterval);
   check_range(p + ".freezing.checks", t.freezing().checks(), kChecks);
   check_range(p + ".freezing.displacement_fraction", t.freezing().displacement_fraction(), kFraction);
+  check_range(p + ".freezing.domain_half_width_m", t.freezing().domain_half_width_m(), kDomainHalfWidth);
+  check_range(p + ".freezing.domain_floor_m", t.freezing().domain_floor_m(), kDomainFloor);
+  if (t.freezing().domain_half_width_m() > 0.0 && !t.freezing().enabled()) {
+    throw SpecError(p + ".freezing.domain_half_width_m",
+                    "repose.freezing.domain_half_width_m = " + fmt(t.freezing().domain_half_width_m()) +
+                        " m sets a dynamic domain, but repose.freezing.enabled is false: enable freezing or set 0");
+  }
   check_range(p + ".stop.max_time_s", t.stop().max_time_s(), kReposeMaxTime);
   check_range(p + ".stop.mass_window_s", t.stop().mass_window_s(), kWindow);
   check_range(p + ".stop.mass_change_fraction", t.stop().mass_change_fraction(), kFraction);
@@ -688,6 +697,8 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
   c.freezing.check_interval_s = t.freezing().check_interval_s();
   c.freezing.checks = t.freezing().checks();
   c.freezing.displacement_m = t.freezing().displacement_fraction() * r_min;
+  c.freezing.domain_half_width_m = t.freezing().domain_half_width_m();
+  c.freezing.domain_floor_m = t.freezing().domain_floor_m();
   c.max_time_s = t.stop().max_time_s();
   c.mass_window_s = t.stop().mass_window_s();
   c.mass_change_fraction = t.stop().mass_change_fraction();

@@ -79,6 +79,18 @@ TEST(Spec, PlatformGrainsAreZeroOrFitThePlatform) {
   }
 }
 
+TEST(Spec, ADomainBoxIsInRangeAndNeedsFreezing) {
+  EXPECT_EQ(refusal_field(R"({"repose": {"freezing": {"domain_half_width_m": 0.004, "domain_floor_m": 0.002}}})"), "");
+  const auto off = refusal_field(R"({"repose": {"freezing": {"enabled": false, "domain_half_width_m": 0.004}}})");
+  EXPECT_EQ(off.substr(0, off.find(" |")), "repose.freezing.domain_half_width_m") << off;
+  EXPECT_NE(off.find("repose.freezing.enabled is false"), std::string::npos) << off;
+  const auto wide = refusal_field(R"({"repose": {"freezing": {"domain_half_width_m": 0.6}}})");
+  EXPECT_EQ(wide.substr(0, wide.find(" |")), "repose.freezing.domain_half_width_m") << wide;
+  EXPECT_NE(wide.find("[0, 0.5] m"), std::string::npos) << wide;
+  const auto low = refusal_field(R"({"repose": {"freezing": {"domain_floor_m": -2}}})");
+  EXPECT_EQ(low.substr(0, low.find(" |")), "repose.freezing.domain_floor_m") << low;
+}
+
 TEST(Spec, UnstableStepIsRefusedBeforeItRuns) {
   // Issue 2: 100% of the Rayleigh step for 225 um spheres at the 30 mm fall speed
   // leaves fewer than 10 steps per Hertz contact.

@@ -1,5 +1,6 @@
 // EDEM's dynamic domain (thesis section 3.5.2): still bodies freeze after the set
-// number of checks and wake when a moving body touches them.
+// number of checks and wake when a moving body touches them; with a domain box
+// (fig. 3.10), none freezes inside it and none frozen outside it wakes.
 #include <gtest/gtest.h>
 
 #include "server/dem/freezing/freezer.h"
@@ -24,7 +25,7 @@ TEST(Freezing, StillBodyFreezesAndAMovingOneWakesIt) {
   f.checks = 3;
   f.displacement_m = 0.01 * r;
   Freezer freezer(f);
-  sim.set_wake_speed(f.displacement_m / f.check_interval_s);
+  freezer.configure(sim);
   // Settles within a few milliseconds, then needs three still checks.
   while (sim.time_s() < 0.06) {
     sim.step();
@@ -42,6 +43,50 @@ TEST(Freezing, StillBodyFreezesAndAMovingOneWakesIt) {
   }
   EXPECT_TRUE(woke);
   EXPECT_GT((sim.bodies().pos[0] - frozen_at).norm(), 1e-9);
+}
+
+// Two grains settle on a floor, A inside a domain box 1 mm wide about the axis, B
+// 3 mm out. Both are still for the checks, only B freezes; a third grain dropped
+// on B then bounces off a fixed B, which wakes as in the test above without a box.
+TEST(Freezing, OutsideTheDomainBoxAStillBodyFreezesForGoodAndInsideItNone) {
+  const MaterialProps ice{"ice", 9.7e9 * 1e-3, 0.31, 920.0};
+  SimulationConfig c;
+  const double r = 300e-6;
+  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
+  c.contact.restitution = contact::RestitutionKind::kHiga;
+  InteractionTable table({ice});
+  table.set(0, 0, {0.0, 0.3, 0.1, 1.0});
+  for (const bool box : {true, false}) {
+    Simulation sim(c, table);
+    sim.add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 0});
+    const uint32_t inside = sim.add_sphere(Vec3(0, 0, r), Vec3::Zero(), r, 0);
+    const uint32_t outside = sim.add_sphere(Vec3(3e-3, 0, r), Vec3::Zero(), r, 0);
+    FreezingConfig f;
+    f.enabled = true;
+    f.displacement_m = 0.01 * r;
+    f.domain_half_width_m = box ? 0.5e-3 : 0.0;
+    f.domain_floor_m = -1e-3;
+    Freezer freezer(f);
+    freezer.configure(sim);
+    while (sim.time_s() < 0.06) {
+      sim.step();
+      freezer.update(sim);
+    }
+    EXPECT_EQ(sim.bodies().motion[inside], box ? Motion::kDynamic : Motion::kFrozen) << "box " << box;
+    ASSERT_EQ(sim.bodies().motion[outside], Motion::kFrozen) << "box " << box;
+    const Vec3 frozen_at = sim.bodies().pos[outside];
+    const uint32_t dropped = sim.add_sphere(Vec3(3e-3 + 0.5 * r, 0, 3.0 * r), Vec3(0, 0, -0.5), r, 0);
+    bool woke = false, touched = false;
+    while (sim.time_s() < 0.08) {
+      sim.step();
+      freezer.update(sim);
+      woke = woke || sim.bodies().motion[outside] == Motion::kDynamic;
+      touched = touched || (sim.bodies().pos[dropped] - frozen_at).norm() < 2.0 * r;
+    }
+    EXPECT_TRUE(touched) << "box " << box;
+    EXPECT_EQ(woke, !box) << "box " << box;
+    if (box) EXPECT_EQ(sim.bodies().pos[outside], frozen_at);
+  }
 }
 
 // EDEM's coordination number, which its adaptive step reads: contacts per moving

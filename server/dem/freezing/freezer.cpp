@@ -4,6 +4,11 @@
 
 namespace snowpile::dem {
 
+void Freezer::configure(Simulation& sim) const {
+  sim.set_wake_speed(config_.displacement_m / config_.check_interval_s);
+  sim.set_wake_on_contact(!config_.has_domain());
+}
+
 size_t Freezer::update(Simulation& sim) {
   if (!config_.enabled) return 0;
   if (next_check_s_ < 0.0) next_check_s_ = sim.time_s() + config_.check_interval_s;
@@ -21,7 +26,9 @@ size_t Freezer::update(Simulation& sim) {
                                      [](const Track& t, uint64_t id) { return t.id < id; });
     const bool seen = it != tracks_.end() && it->id == bodies.id[b];
     uint32_t still = 0;
-    if (seen && bodies.motion[b] == Motion::kDynamic && (bodies.pos[b] - it->pos).squaredNorm() < limit2) {
+    const bool may_freeze = !config_.has_domain() || !config_.in_domain(bodies.pos[b]);
+    if (seen && may_freeze && bodies.motion[b] == Motion::kDynamic &&
+        (bodies.pos[b] - it->pos).squaredNorm() < limit2) {
       still = it->still + 1;
       if (still >= config_.checks) {
         sim.freeze(static_cast<uint32_t>(b));

@@ -73,9 +73,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
 
   const FreezingConfig& freezing = config.freezing;
   Freezer freezer(freezing);
-  // A frozen particle wakes when a neighbour moves faster than it could while
-  // counting as still.
-  sim.set_wake_speed(freezing.displacement_m / freezing.check_interval_s);
+  freezer.configure(sim);
 
   Hopper hopper({Vec3(0, 0, config.fall_height_m), config.hopper_side_m, config.types, 0}, config.seed);
   const double half_box = 0.5 * std::max(config.hopper_side_m, config.platform_diameter_m) + 0.01;
