@@ -12,7 +12,8 @@ Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
 without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
 step fraction, integrator), `integrator` (classic velocity Verlet against the
 synchronized default at full stiffness on quick's scene), `timestep` (EDEM's adaptive
-step and a fixed 0.4 of Rayleigh against 0.2 there) and `fidelity` (what
+step and a fixed 0.4 of Rayleigh against 0.2 there), `domain` (freezing for good:
+anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene) and `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
 thesis scene at its own stiffness).
 Each run is one line of JSON in the --cache file, so a study can be stopped and
@@ -43,6 +44,10 @@ FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
 FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
 STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
+# EDEM's dynamic domain box (fig. 3.10): none freezes inside it, none frozen outside
+# it wakes. A box above the scene freezes every still grain for good.
+NO_WAKING = ["repose.freezing.domain_half_width_m=0.5", "repose.freezing.domain_floor_m=1"]
+DOMAIN_ABOVE_1MM = ["repose.freezing.domain_half_width_m=0.5", "repose.freezing.domain_floor_m=0.001"]
 # Table 4.1's works of adhesion, the presets' ice-ice and ice-ASA defaults (J/m^2).
 GAMMA_ICE_ICE, GAMMA_ICE_ASA = 0.218, 0.117
 
@@ -96,6 +101,13 @@ STUDIES = {
     "timestep": (QUICK, FULL_E_REFERENCE, [1, 2, 3, 4, 5], [
         ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
         ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], [1, 2, 3, 4, 5]),
+    ]),
+    # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
+    # with waking (the preset, the reference), grains frozen anywhere for good, and
+    # EDEM's box with the pile's lowest millimetre outside it.
+    "domain": (QUICK, FULL_E_REFERENCE, [1, 2, 3, 4, 5], [
+        ("quick scene, full E, frozen grains never wake", [FULL_E, *NO_WAKING], [1, 2, 3]),
+        ("quick scene, full E, domain box above 1 mm", [FULL_E, *DOMAIN_ABOVE_1MM], [1, 2, 3]),
     ]),
     # quick differs from thesis in stiffness (E/1000) and in scene (10 mm platform,
     # 20 mm fall, 8,000 grains/s against 25 mm, 30 mm, 50,000/s). The thesis scene at
