@@ -118,6 +118,12 @@ snowpile::v1::JobSpec load_spec(const std::string& kind, const std::string& spec
     if (it == table.end()) {
       std::string names;
       for (const auto& [n, _] : table) names += " " + n;
+      if (preset.empty()) {
+        // A pile has no one default: the thesis's takes hours, quick's half a minute.
+        throw SpecError("--preset", "a '" + kind + "' job needs --preset NAME or --spec FILE (--preset quick: a first look " +
+                                        "in about half a minute; --preset thesis: the thesis pile, hours on 2 cores; " +
+                                        "`snowpile presets` says what each is); presets:" + names);
+      }
       throw SpecError("--preset", "no preset named '" + name + "'; presets:" + names);
     }
     text = it->second;
@@ -252,7 +258,7 @@ int main(int argc, char** argv) {
   bool json = false, print_spec = false, quiet = false;
   run->add_option("kind", kind, "job kind")->required()->check(CLI::IsMember({"repose", "impact", "pulloff"}));
   run->add_option("--spec", spec_file, "scene file: protobuf JSON of JobSpec");
-  run->add_option("--preset", preset, "a shipped preset (default: the one named like the kind)");
+  run->add_option("--preset", preset, "a shipped preset (default: the one named like the kind; repose has none: quick or thesis)");
   run->add_option("--set", sets, "override a field: PATH=VALUE, e.g. impact.normal_speed_m_s=1.2")
       ->type_name("PATH=VALUE");
   run->add_flag("--json", json, "print the result as protobuf JSON (proto field names)");

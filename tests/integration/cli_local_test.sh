@@ -51,4 +51,8 @@ rc=0
 "$cli" run impact --output "$tmp/a_file/out" > /dev/null 2> "$tmp/err" || rc=$?
 check "run --output under a file: exit 2 before the run, naming --output" bash -c \
   "test $rc -eq 2 && grep -qF -- \"--output '$tmp/a_file/out' is not a folder and cannot be made one\" '$tmp/err'"
+rc=0
+"$cli" run repose > /dev/null 2> "$tmp/err" || rc=$?
+check "run repose without a preset: exit 2, naming --preset and the two piles" bash -c \
+  "test $rc -eq 2 && grep -qF -- \"a 'repose' job needs --preset NAME or --spec FILE (--preset quick\" '$tmp/err'"
 [[ $failures -eq 0 ]] || { echo "$failures check(s) failed"; exit 1; }
