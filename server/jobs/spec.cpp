@@ -455,6 +455,10 @@ void validate_repose(const v1::ReposeScene& t) {
                     "repose.freezing.domain_half_width_m = " + fmt(t.freezing().domain_half_width_m()) +
                         " m sets a dynamic domain, but repose.freezing.enabled is false: enable freezing or set 0");
   }
+  if (t.freezing().domain_floor_m() != 0.0 && t.freezing().domain_half_width_m() == 0.0) {
+    throw SpecError(p + ".freezing.domain_floor_m", "repose.freezing.domain_floor_m = " + fmt(t.freezing().domain_floor_m()) +
+                                                        " m is the floor of no box: set repose.freezing.domain_half_width_m too");
+  }
   check_range(p + ".stop.max_time_s", t.stop().max_time_s(), kReposeMaxTime);
   check_range(p + ".stop.mass_window_s", t.stop().mass_window_s(), kWindow);
   check_range(p + ".stop.mass_change_fraction", t.stop().mass_change_fraction(), kFraction);

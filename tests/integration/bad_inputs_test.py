@@ -30,6 +30,7 @@ CASES = [
     ("platform smaller than a particle", {"repose": {"platform_diameter_m": 0.0003}}, INVALID, "repose.platform_diameter_m"),
     ("platform grains wider than a quarter of the platform", {"repose": {"platform_diameter_m": 0.01, "platform_grain_radius_m": 0.003}}, INVALID, "repose.platform_grain_radius_m = 0.003 m: allowed 0 or [1e-06, 0.0025] m"),
     ("SDS rolling without its spring", {"repose": {"contact": {"rolling": "ROLLING_SDS"}}}, INVALID, "repose.contact.sds_rolling_stiffness_n_m = 0 is out of range: allowed (0, 1e+09] N/m (needed by rolling = ROLLING_SDS)"),
+    ("a dynamic domain box with freezing off", {"repose": {"freezing": {"enabled": False, "domain_half_width_m": 0.004}}}, INVALID, "repose.freezing.domain_half_width_m = 0.004 m sets a dynamic domain, but repose.freezing.enabled is false"),
     ("fall height 0", {"repose": {"fall_height_m": 0}}, INVALID, "repose.fall_height_m = 0 is out of range: allowed (0, 1] m"),
     ("no particles created", {"repose": {"particle_types": [{"radius_m": 3e-4, "creation_rate_per_s": 0}]}}, INVALID, "repose.particle_types"),
     ("unknown material in a pair", {"repose": {"interactions": [{"material_a": "steel", "material_b": "ice"}]}}, INVALID, "repose.interactions[0].material_a"),

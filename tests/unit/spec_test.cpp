@@ -89,6 +89,9 @@ TEST(Spec, ADomainBoxIsInRangeAndNeedsFreezing) {
   EXPECT_NE(wide.find("[0, 0.5] m"), std::string::npos) << wide;
   const auto low = refusal_field(R"({"repose": {"freezing": {"domain_floor_m": -2}}})");
   EXPECT_EQ(low.substr(0, low.find(" |")), "repose.freezing.domain_floor_m") << low;
+  const auto no_box = refusal_field(R"({"repose": {"freezing": {"domain_floor_m": 0.001}}})");
+  EXPECT_EQ(no_box.substr(0, no_box.find(" |")), "repose.freezing.domain_floor_m") << no_box;
+  EXPECT_NE(no_box.find("set repose.freezing.domain_half_width_m too"), std::string::npos) << no_box;
 }
 
 TEST(Spec, UnstableStepIsRefusedBeforeItRuns) {
