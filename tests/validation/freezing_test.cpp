@@ -47,7 +47,7 @@ TEST(Freezing, StillBodyFreezesAndAMovingOneWakesIt) {
 
 // Two grains settle on a floor, A inside a domain box 1 mm wide about the axis, B
 // 3 mm out. Both are still for the checks, only B freezes; a third grain dropped
-// on B then bounces off a fixed B, which wakes as in the test above without a box.
+// on B then strikes it and B stays where it froze; without a box B wakes, as above.
 TEST(Freezing, OutsideTheDomainBoxAStillBodyFreezesForGoodAndInsideItNone) {
   const MaterialProps ice{"ice", 9.7e9 * 1e-3, 0.31, 920.0};
   SimulationConfig c;
