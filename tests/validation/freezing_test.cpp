@@ -8,14 +8,28 @@
 
 using namespace snowpile::dem;
 
-TEST(Freezing, StillBodyFreezesAndAMovingOneWakesIt) {
-  const MaterialProps ice{"ice", 9.7e9 * 1e-3, 0.31, 920.0};
+namespace {
+constexpr double r = 300e-6;
+const MaterialProps ice{"ice", 9.7e9 * 1e-3, 0.31, 920.0};
+
+// 300 um ice grains at E/1000 without adhesion, Higa's restitution, 0.2 of Rayleigh.
+SimulationConfig still_grain_config() {
   SimulationConfig c;
-  const double r = 300e-6;
   c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
   c.contact.restitution = contact::RestitutionKind::kHiga;
+  return c;
+}
+
+InteractionTable still_grain_table() {
   InteractionTable table({ice});
   table.set(0, 0, {0.0, 0.3, 0.1, 1.0});
+  return table;
+}
+}  // namespace
+
+TEST(Freezing, StillBodyFreezesAndAMovingOneWakesIt) {
+  const SimulationConfig c = still_grain_config();
+  const InteractionTable table = still_grain_table();
   Simulation sim(c, table);
   sim.add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 0});
   sim.add_sphere(Vec3(0, 0, r), Vec3::Zero(), r, 0);
@@ -49,13 +63,8 @@ TEST(Freezing, StillBodyFreezesAndAMovingOneWakesIt) {
 // 3 mm out. Both are still for the checks, only B freezes; a third grain dropped
 // on B then strikes it and B stays where it froze; without a box B wakes, as above.
 TEST(Freezing, OutsideTheDomainBoxAStillBodyFreezesForGoodAndInsideItNone) {
-  const MaterialProps ice{"ice", 9.7e9 * 1e-3, 0.31, 920.0};
-  SimulationConfig c;
-  const double r = 300e-6;
-  c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
-  c.contact.restitution = contact::RestitutionKind::kHiga;
-  InteractionTable table({ice});
-  table.set(0, 0, {0.0, 0.3, 0.1, 1.0});
+  const SimulationConfig c = still_grain_config();
+  const InteractionTable table = still_grain_table();
   for (const bool box : {true, false}) {
     Simulation sim(c, table);
     sim.add_wall(Wall{PlaneWall{Vec3::Zero(), Vec3::UnitZ()}, 0});
@@ -85,7 +94,9 @@ TEST(Freezing, OutsideTheDomainBoxAStillBodyFreezesForGoodAndInsideItNone) {
     }
     EXPECT_TRUE(touched) << "box " << box;
     EXPECT_EQ(woke, !box) << "box " << box;
-    if (box) EXPECT_EQ(sim.bodies().pos[outside], frozen_at);
+    if (box) {
+      EXPECT_EQ(sim.bodies().pos[outside], frozen_at);
+    }
   }
 }
 
@@ -95,9 +106,7 @@ TEST(Freezing, OutsideTheDomainBoxAStillBodyFreezesForGoodAndInsideItNone) {
 // is not averaged: (1 + 3) / 2 = 2. Counting each of the step's three contacts for
 // two bodies over the two not frozen, as the adaptive step did, gives 3.
 TEST(Freezing, CoordinationCountsTheContactsOfMovingBodiesOnly) {
-  const MaterialProps ice{"ice", 9.7e9 * 1e-3, 0.31, 920.0};
   SimulationConfig c;
-  const double r = 300e-6;
   c.time_step_s = 0.2 * rayleigh_time_step_s(r, 920.0, ice.youngs_modulus_pa, 0.31);
   InteractionTable table({ice});
   table.set(0, 0, {0.0, 0.3, 0.1, 0.5});
