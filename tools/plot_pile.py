@@ -31,6 +31,11 @@ def read(path):
     return [tuple(float(v) for v in row[:4]) + (False,) for row in rows]
 
 
+def discs(spheres, **style):
+    """The spheres as circles in the x-z plane, in mm."""
+    return PatchCollection([Circle((s[0] * 1e3, s[2] * 1e3), s[3] * 1e3) for s in spheres], **style)
+
+
 def plot(path, out):
     spheres = read(path)
     fig, ax = plt.subplots(figsize=(8, 5))
@@ -38,13 +43,12 @@ def plot(path, out):
     cut = [s for s in spheres if abs(s[1]) < 1.5e-3]
     moving = [s for s in cut if not s[4]]
     frozen = [s for s in cut if s[4]]
-    col = PatchCollection([Circle((s[0] * 1e3, s[2] * 1e3), s[3] * 1e3) for s in moving], cmap="viridis", alpha=0.9)
+    col = discs(moving, cmap="viridis", alpha=0.9)
     col.set_array([s[3] * 1e6 for s in moving])
     ax.add_collection(col)
     fig.colorbar(col, ax=ax, label="radius (um)")
     if frozen:
-        ax.add_collection(PatchCollection([Circle((s[0] * 1e3, s[2] * 1e3), s[3] * 1e3) for s in frozen],
-                                          facecolor="0.55", edgecolor="0.35", linewidth=0.3))
+        ax.add_collection(discs(frozen, facecolor="0.55", edgecolor="0.35", linewidth=0.3))
     ax.set_xlim(min(s[0] for s in spheres) * 1e3 - 1, max(s[0] for s in spheres) * 1e3 + 1)
     ax.set_ylim(-1, max(s[2] for s in spheres) * 1e3 + 1)
     ax.set_aspect("equal")

@@ -44,10 +44,17 @@ FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
 FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
 STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
-# EDEM's dynamic domain box (fig. 3.10): none freezes inside it, none frozen outside
-# it wakes. A box above the scene freezes every still grain for good.
-NO_WAKING = ["repose.freezing.domain_half_width_m=0.5", "repose.freezing.domain_floor_m=1"]
-DOMAIN_ABOVE_1MM = ["repose.freezing.domain_half_width_m=0.5", "repose.freezing.domain_floor_m=0.001"]
+
+
+def domain_box_above(floor_m):
+    """EDEM's dynamic domain box (fig. 3.10), as wide as the range allows, from floor_m
+    up: none freezes inside it, none frozen outside it wakes."""
+    return ["repose.freezing.domain_half_width_m=0.5", f"repose.freezing.domain_floor_m={floor_m:g}"]
+
+
+# A box above the scene freezes every still grain for good.
+NO_WAKING = domain_box_above(1)
+DOMAIN_ABOVE_1MM = domain_box_above(0.001)
 # Table 4.1's works of adhesion, the presets' ice-ice and ice-ASA defaults (J/m^2).
 GAMMA_ICE_ICE, GAMMA_ICE_ASA = 0.218, 0.117
 

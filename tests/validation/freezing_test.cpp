@@ -38,8 +38,7 @@ TEST(Freezing, StillBodyFreezesAndAMovingOneWakesIt) {
   f.check_interval_s = 0.01;
   f.checks = 3;
   f.displacement_m = 0.01 * r;
-  Freezer freezer(f);
-  freezer.configure(sim);
+  Freezer freezer(f, sim);
   // Settles within a few milliseconds, then needs three still checks.
   while (sim.time_s() < 0.06) {
     sim.step();
@@ -75,8 +74,7 @@ TEST(Freezing, OutsideTheDomainBoxAStillBodyFreezesForGoodAndInsideItNone) {
     f.displacement_m = 0.01 * r;
     f.domain_half_width_m = box ? 0.5e-3 : 0.0;
     f.domain_floor_m = -1e-3;
-    Freezer freezer(f);
-    freezer.configure(sim);
+    Freezer freezer(f, sim);
     while (sim.time_s() < 0.06) {
       sim.step();
       freezer.update(sim);

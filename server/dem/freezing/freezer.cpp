@@ -4,7 +4,7 @@
 
 namespace snowpile::dem {
 
-void Freezer::configure(Simulation& sim) const {
+Freezer::Freezer(FreezingConfig config, Simulation& sim) : config_(config) {
   sim.set_wake_speed(config_.displacement_m / config_.check_interval_s);
   sim.set_wake_on_contact(!config_.has_domain());
 }

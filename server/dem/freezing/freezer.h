@@ -30,12 +30,10 @@ struct FreezingConfig {
 
 class Freezer {
  public:
-  explicit Freezer(FreezingConfig config) : config_(config) {}
-
-  /// Sets how the engine wakes what this freezes: a frozen body wakes when a
+  /// Also sets how `sim` wakes what this freezes: a frozen body wakes when a
   /// neighbour moves faster than it could while counting as still, or, with a
   /// domain box, never.
-  void configure(Simulation& sim) const;
+  Freezer(FreezingConfig config, Simulation& sim);
 
   /// Call after each step; checks when an interval has passed. Returns the number
   /// of bodies frozen at this call.

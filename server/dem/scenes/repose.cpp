@@ -71,9 +71,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     sim.add_wall(Wall{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), r_platform, -config.platform_thickness_m, 0.0}, 1});
   }
 
-  const FreezingConfig& freezing = config.freezing;
-  Freezer freezer(freezing);
-  freezer.configure(sim);
+  Freezer freezer(config.freezing, sim);
 
   Hopper hopper({Vec3(0, 0, config.fall_height_m), config.hopper_side_m, config.types, 0}, config.seed);
   const double half_box = 0.5 * std::max(config.hopper_side_m, config.platform_diameter_m) + 0.01;
