@@ -17,7 +17,7 @@ mkdirSync(artifacts, { recursive: true });
 const tmp = mkdtempSync(path.join(tmpdir(), 'snowpile-web-'));
 const children = [];
 let daemon, web, tokenWeb, browser, page;
-let runningJob, sweepId, sweepJobs;
+let watchedJob, sweepId, sweepJobs;
 const TOKEN = 'web-test-token-5f1c';
 
 // Starts a program that prints its address on its first line.
@@ -60,8 +60,12 @@ before(async () => {
   writeFileSync(path.join(tmp, 'token'), `${TOKEN}\n`);
   tokenWeb = await start(path.join(build, 'web', 'snowpile-web'),
     ['--listen', '127.0.0.1:0', '--server', `127.0.0.1:${daemon.port}`, '--token-file', path.join(tmp, 'token')], /http:\/\/[^:]+:(\d+)\//);
-  // One pile long enough to watch, then a work-of-adhesion sweep of short ones.
-  runningJob = Number(snowpile('submit', '--preset', 'quick', '--set', 'repose.stop.max_time_s=0.25', '--json').match(/"job_id":\s*"?(\d+)/)[1]);
+  // One pile to watch, then a work-of-adhesion sweep of short ones. The watched pile is
+  // quick's scene at full stiffness: its pour takes minutes of wall time where quick's
+  // own takes seconds, so no machine is fast enough to finish it before the page looks
+  // (at E/1000 it once did: the bar read 1 from the start). Its test cancels it.
+  watchedJob = Number(snowpile('submit', '--preset', 'quick', '--set', 'repose.numerics.youngs_modulus_scale=1',
+    '--set', 'repose.stop.max_time_s=0.25', '--json').match(/"job_id":\s*"?(\d+)/)[1]);
   const sweep = JSON.parse(snowpile('sweep', '--preset', 'quick', '--set', 'repose.stop.max_time_s=0.2',
     '--axis', 'repose.interactions[0].work_of_adhesion_j_m2=0.05,0.218,0.436', '--json'));
   sweepId = Number(sweep.sweep_id);
@@ -84,7 +88,7 @@ test('the jobs table lists the submitted jobs', async () => {
   await page.goto(`${base()}/#/`);
   await page.waitForFunction((n) => document.querySelectorAll('#jobs-table tbody tr').length === n, 1 + sweepJobs.length);
   const ids = await page.$$eval('#jobs-table tbody tr', (rows) => rows.map((r) => Number(r.dataset.jobId)));
-  assert.deepEqual(ids.sort((a, b) => a - b), [runningJob, ...sweepJobs].sort((a, b) => a - b));
+  assert.deepEqual(ids.sort((a, b) => a - b), [watchedJob, ...sweepJobs].sort((a, b) => a - b));
   const params = await page.textContent(`#jobs-table tr[data-job-id="${sweepJobs[1]}"] .params`);
   assert.match(params, /work_of_adhesion_j_m2 = 0\.218/);
   await shot('jobs-table');
@@ -93,7 +97,7 @@ test('the jobs table lists the submitted jobs', async () => {
 test("a running job's progress bar advances without a reload", async () => {
   await page.goto(`${base()}/#/`);
   await page.evaluate(() => { window.__not_reloaded = true; });
-  const bar = `#jobs-table tr[data-job-id="${runningJob}"] [role=progressbar]`;
+  const bar = `#jobs-table tr[data-job-id="${watchedJob}"] [role=progressbar]`;
   const value = () => page.$eval(bar, (b) => Number(b.getAttribute('aria-valuenow'))).catch(() => 0);
   const first = await waitFor('the job to report progress', async () => {
     const v = await value();
@@ -101,13 +105,15 @@ test("a running job's progress bar advances without a reload", async () => {
   }, 120000).catch(async (e) => {
     // Say whether the job had not started, or had finished before the page looked
     // (this wait once timed out on a loaded machine, and the log said no more).
-    const job = await getJson(`${base()}/api/jobs/${runningJob}`).catch(() => ({}));
+    const job = await getJson(`${base()}/api/jobs/${watchedJob}`).catch(() => ({}));
     throw new Error(`${e.message}: the bar read ${await value()}; the job: ${JSON.stringify({ state: job.state, simulated_time_s: job.progress?.simulated_time_s })}`);
   });
   const later = await waitFor('the bar to move', async () => { const v = await value(); return v > first ? v : 0; }, 60000);
   assert.ok(later > first);
   assert.equal(await page.evaluate(() => window.__not_reloaded), true, 'the page was reloaded');
   await shot('progress-advancing');
+  snowpile('cancel', String(watchedJob));
+  await waitFor('the watched job to be cancelled', async () => (await getJson(`${base()}/api/jobs/${watchedJob}`)).state === 'CANCELLED', 30000);
 });
 
 test("a finished sweep's chart has one point per job, beside table 4.2", async () => {
@@ -126,13 +132,14 @@ test("a finished sweep's chart has one point per job, beside table 4.2", async (
 });
 
 test('the job page shows the profile chart and the angle', async () => {
-  const job = await waitFor('the watched job to finish', async () => {
-    const j = await getJson(`${base()}/api/jobs/${runningJob}`);
+  const finishedJob = sweepJobs[1];
+  const job = await waitFor('a sweep job to finish', async () => {
+    const j = await getJson(`${base()}/api/jobs/${finishedJob}`);
     return j.state === 'SUCCEEDED' ? j : null;
   }, 300000);
   const repose = job.result.repose;
   assert.ok(repose.profile.length > 0, 'the pile has a profile');
-  await page.goto(`${base()}/#/job/${runningJob}`);
+  await page.goto(`${base()}/#/job/${finishedJob}`);
   await page.waitForSelector('#profile-chart circle.point');
   // Its last progress in words, as the daemon stored it, its step count included.
   assert.ok(Number(job.progress.steps) > 0, `the stored progress counts steps: ${JSON.stringify(job.progress)}`);
