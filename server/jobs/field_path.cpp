@@ -142,6 +142,15 @@ const pb::FieldDescriptor* walk(pb::Message*& msg, const std::vector<Segment>& s
   return nullptr;
 }
 
+// The shortest text that reads back as the same number: a sweep axis value of 0.05
+// showed as 0.050000000000000003 at 17 significant digits.
+template <class Real>
+std::string shortest_round_trip(Real value) {
+  char text[32];
+  const auto result = std::to_chars(text, text + sizeof text, value);
+  return std::string(text, result.ptr);
+}
+
 }  // namespace
 
 std::string set_field(pb::Message& root, const std::string& path, const std::string& value) {
@@ -240,12 +249,13 @@ bool get_field(const pb::Message& root, const std::string& path, std::string& va
   const int index = segs.back().index;
   const bool rep = field->is_repeated();
   std::ostringstream out;
-  out.precision(17);
   switch (field->cpp_type()) {
     case pb::FieldDescriptor::CPPTYPE_DOUBLE:
-      out << (rep ? refl->GetRepeatedDouble(*msg, field, index) : refl->GetDouble(*msg, field)); break;
+      out << shortest_round_trip(rep ? refl->GetRepeatedDouble(*msg, field, index) : refl->GetDouble(*msg, field));
+      break;
     case pb::FieldDescriptor::CPPTYPE_FLOAT:
-      out << (rep ? refl->GetRepeatedFloat(*msg, field, index) : refl->GetFloat(*msg, field)); break;
+      out << shortest_round_trip(rep ? refl->GetRepeatedFloat(*msg, field, index) : refl->GetFloat(*msg, field));
+      break;
     case pb::FieldDescriptor::CPPTYPE_INT32: out << refl->GetInt32(*msg, field); break;
     case pb::FieldDescriptor::CPPTYPE_INT64: out << refl->GetInt64(*msg, field); break;
     case pb::FieldDescriptor::CPPTYPE_UINT32: out << refl->GetUInt32(*msg, field); break;

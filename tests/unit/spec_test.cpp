@@ -157,6 +157,21 @@ TEST(FieldPath, SetsNumbersEnumsAndNestedFields) {
   EXPECT_EQ(value, "ROLLING_EPSD");
 }
 
+// A number reads as the shortest text that parses back to it: the dashboard's
+// table showed a sweep's 0.05 as 0.050000000000000003.
+TEST(FieldPath, ReadsNumbersAsTheShortestTextThatParsesBack) {
+  v1::JobSpec spec;
+  std::string value, error;
+  for (const char* text : {"0.05", "0.218", "1e-07", "0.1", "9.81"}) {
+    ASSERT_EQ(jobs::set_field(spec, "impact.work_of_adhesion_j_m2", text), "");
+    ASSERT_TRUE(jobs::get_field(spec, "impact.work_of_adhesion_j_m2", value, error));
+    EXPECT_EQ(value, text);
+  }
+  spec.mutable_impact()->set_work_of_adhesion_j_m2(1.0 / 3.0);
+  ASSERT_TRUE(jobs::get_field(spec, "impact.work_of_adhesion_j_m2", value, error));
+  EXPECT_EQ(std::stod(value), 1.0 / 3.0) << value;
+}
+
 TEST(FieldPath, ErrorsNameThePath) {
   v1::JobSpec spec;
   EXPECT_NE(jobs::set_field(spec, "impact.nosuch", "1").find("has no field 'nosuch'"), std::string::npos);
