@@ -166,7 +166,9 @@ check "finished result unchanged" bash -c "'$cli' result $impact_id --csv | tail
 
 # SIGTERM mid-sweep: after a restart every job is listed, the finished result is
 # unchanged and the interrupted jobs run again to the end.
-mid=$("$cli" sweep --preset quick --axis repose.stop.max_time_s=0.01,0.12,0.13 --json | sed -n 's/.*"sweep_id": *"\{0,1\}\([0-9]*\).*/\1/p')
+# The two longer pours run for seconds (0.12 s of pour ran 0.4 s of wall time, a window
+# a faster machine could close between two looks).
+mid=$("$cli" sweep --preset quick --axis repose.stop.max_time_s=0.01,0.2,0.21 --json | sed -n 's/.*"sweep_id": *"\{0,1\}\([0-9]*\).*/\1/p')
 for _ in $(seq 300); do
   t=$("$cli" export "$mid" --csv)
   [[ $(echo "$t" | grep -c SUCCEEDED) -ge 1 && $(echo "$t" | grep -c RUNNING) -ge 1 ]] && break

@@ -1,4 +1,4 @@
-"""A pour killed (kill -9 of the daemon) halfway resumes from its checkpoint
+"""A pour killed (kill -9 of the daemon) part way (past 0.1 s of 0.3 s) resumes from its checkpoint
 after the restart and ends with the metrics of an uninterrupted run of the same
 spec in this process (same seed, one thread): equal to the last digit."""
 import json
@@ -9,7 +9,10 @@ import tempfile
 
 from snowpile_daemon import CLI, Daemon, spec, svc, wait_for
 
-SETS = ["--preset", "quick", "--set", "repose.stop.max_time_s=0.2", "--set", "repose.numerics.threads=1",
+# 0.3 s of pour: about 4 s of wall time on one thread, past 0.1 s after the first 0.3 s,
+# so the daemon's progress, stored once a second, lands in the second half several
+# times (to 0.2 s the pour took 1.6 s, and only one stored report fell inside).
+SETS = ["--preset", "quick", "--set", "repose.stop.max_time_s=0.3", "--set", "repose.numerics.threads=1",
         "--set", "seed=7"]
 
 
@@ -24,11 +27,11 @@ def main():
     job_id = daemon.stub.SubmitJob(svc.SubmitJobRequest(spec=spec(canonical)), timeout=30).job_id
     checkpoint = os.path.join(out, str(job_id), "checkpoint.bin")
 
-    def halfway():
+    def past_a_third():
         job = daemon.stub.GetJob(svc.GetJobRequest(job_id=job_id), timeout=30)
         return job.progress.simulated_time_s >= 0.1 and os.path.exists(checkpoint)
 
-    wait_for("the pour to pass halfway with a checkpoint", halfway, 120)
+    wait_for("the pour to pass 0.1 s with a checkpoint", past_a_third, 120)
     daemon.kill9()
     daemon.start()
     job = wait_for("the resumed pour to finish",
