@@ -120,6 +120,17 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     if (o.stop == dem::ReposeStop::kMaxTime) {
       result.add_warnings("the pile was still growing at repose.stop.max_time_s; its angle may not be final");
     }
+    // A pile whose top is within a grain of the hopper's outlet fills the space under it:
+    // the last grains land on its top, not its flank, and the fit reads a column's side
+    // (the whole thesis preset at full stiffness ends 30.3 mm high under a 30 mm fall).
+    double r_max = 0.0;
+    for (const auto& type : scene.types) r_max = std::max(r_max, type.radius_m);
+    if (o.pile_height_m >= t.fall_height_m() - 2.0 * r_max) {
+      std::ostringstream w;
+      w << "the pile reached the hopper: its top at " << o.pile_height_m << " m is within a grain of repose.fall_height_m = "
+        << t.fall_height_m() << " m, so its angle is a column's side, not a slope of repose";
+      result.add_warnings(w.str());
+    }
   } else if (spec.has_impact()) {
     TimeStepPlan plan;
     const auto scene = to_impact_scene(spec, &plan);

@@ -154,6 +154,35 @@ TEST(Repose, AngleGrowsWithWorkOfAdhesion) {
   }
 }
 
+// The whole thesis preset at full stiffness ended as a column up to its hopper (85°,
+// docs/performance.md): a result that measures a column's side says so. A 4 mm fall
+// onto a 3 mm platform with four times the thesis's adhesion fills the space under the
+// hopper; the thesis's adhesion under a 10 mm fall leaves a steep pile well below it.
+TEST(Repose, APileThatReachesTheHopperIsReportedAsAColumn) {
+  const auto reached = [](const v1::JobResult& r) {
+    for (const auto& w : r.warnings()) {
+      if (w.find("the pile reached the hopper") != std::string::npos) return true;
+    }
+    return false;
+  };
+  const std::vector<std::pair<std::string, std::string>> tiny = {
+      {"repose.fall_height_m", "0.004"}, {"repose.platform_diameter_m", "0.003"}, {"repose.hopper_side_m", "0.003"},
+      {"repose.stop.max_time_s", "0.3"}};
+  auto sticky = tiny;
+  sticky.push_back({"repose.interactions[0].work_of_adhesion_j_m2", "0.872"});
+  auto lower = tiny;
+  lower[0].second = "0.01";
+  const auto column = run_small(sticky);
+  const auto pile = run_small(lower);
+  std::printf("Γ = 0.872 J/m^2, 4 mm fall: %.2f mm high, %.1f deg; Γ = 0.218 J/m^2, 10 mm fall: %.2f mm high, %.1f deg\n",
+              column.repose().pile_height_m() * 1e3, column.repose().angle_of_repose_deg(),
+              pile.repose().pile_height_m() * 1e3, pile.repose().angle_of_repose_deg());
+  EXPECT_GE(column.repose().pile_height_m(), 0.004 - 2 * 200e-6);
+  EXPECT_TRUE(reached(column));
+  EXPECT_LT(pile.repose().pile_height_m(), 0.01 - 2 * 200e-6);
+  EXPECT_FALSE(reached(pile));
+}
+
 TEST(Repose, AngleFallsWithFallHeight) {
   // Fig. 4.5: particles that fall further hit harder and build a flatter pile.
   double last = 1e9;
