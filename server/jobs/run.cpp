@@ -111,8 +111,11 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     result.mutable_stats()->set_resumed_from_s(o.resumed_from_s);
     result.mutable_stats()->set_checkpoints_written(o.checkpoints_written);
     result.mutable_stats()->set_large_steps(o.large_steps);
-    double r_min = 1e300;
-    for (const auto& type : scene.types) r_min = std::min(r_min, type.radius_m);
+    double r_min = 1e300, r_max = 0.0;
+    for (const auto& type : scene.types) {
+      r_min = std::min(r_min, type.radius_m);
+      r_max = std::max(r_max, type.radius_m);
+    }
     add_report(result, t.particle_material().name(), t.particle_material().name(), scene.sim.contact, scene.particle,
                scene.particle, scene.particle_particle, 0.5 * r_min, t.contact().tabor_separation_m());
     add_report(result, t.particle_material().name(), t.wall_material().name(), scene.sim.contact, scene.particle,
@@ -123,8 +126,6 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     // A pile whose top is within a grain of the hopper's outlet fills the space under it:
     // the last grains land on its top, not its flank, and the fit reads a column's side
     // (the whole thesis preset at full stiffness ends 30.3 mm high under a 30 mm fall).
-    double r_max = 0.0;
-    for (const auto& type : scene.types) r_max = std::max(r_max, type.radius_m);
     if (o.pile_height_m >= t.fall_height_m() - 2.0 * r_max) {
       std::ostringstream w;
       w << "the pile reached the hopper: its top at " << o.pile_height_m << " m is within a grain of repose.fall_height_m = "

@@ -9,9 +9,9 @@ import tempfile
 
 from snowpile_daemon import CLI, Daemon, spec, svc, wait_for
 
-# 0.3 s of pour: about 4 s of wall time on one thread, past 0.1 s after the first 0.3 s,
-# so the daemon's progress, stored once a second, lands in the second half several
-# times (to 0.2 s the pour took 1.6 s, and only one stored report fell inside).
+# 0.3 s of pour: about 4 s of wall time on one thread, 0.1 s simulated after the first
+# 0.3 s of it, so the daemon's progress, stored once a second, lands past 0.1 s several
+# times (to 0.2 s the pour took 1.6 s, and only one stored report fell past 0.1 s).
 SETS = ["--preset", "quick", "--set", "repose.stop.max_time_s=0.3", "--set", "repose.numerics.threads=1",
         "--set", "seed=7"]
 

@@ -165,21 +165,23 @@ TEST(Repose, APileThatReachesTheHopperIsReportedAsAColumn) {
     }
     return false;
   };
-  const std::vector<std::pair<std::string, std::string>> tiny = {
-      {"repose.fall_height_m", "0.004"}, {"repose.platform_diameter_m", "0.003"}, {"repose.hopper_side_m", "0.003"},
-      {"repose.stop.max_time_s", "0.3"}};
-  auto sticky = tiny;
+  const auto tiny = [](const char* fall_height_m) {
+    return std::vector<std::pair<std::string, std::string>>{{"repose.fall_height_m", fall_height_m},
+                                                            {"repose.platform_diameter_m", "0.003"},
+                                                            {"repose.hopper_side_m", "0.003"},
+                                                            {"repose.stop.max_time_s", "0.3"}};
+  };
+  auto sticky = tiny("0.004");
   sticky.push_back({"repose.interactions[0].work_of_adhesion_j_m2", "0.872"});
-  auto lower = tiny;
-  lower[0].second = "0.01";
   const auto column = run_small(sticky);
-  const auto pile = run_small(lower);
+  const auto pile = run_small(tiny("0.01"));
+  constexpr double grain_diameter_m = 2 * 200e-6;
   std::printf("Γ = 0.872 J/m^2, 4 mm fall: %.2f mm high, %.1f deg; Γ = 0.218 J/m^2, 10 mm fall: %.2f mm high, %.1f deg\n",
               column.repose().pile_height_m() * 1e3, column.repose().angle_of_repose_deg(),
               pile.repose().pile_height_m() * 1e3, pile.repose().angle_of_repose_deg());
-  EXPECT_GE(column.repose().pile_height_m(), 0.004 - 2 * 200e-6);
+  EXPECT_GE(column.repose().pile_height_m(), 0.004 - grain_diameter_m);
   EXPECT_TRUE(reached(column));
-  EXPECT_LT(pile.repose().pile_height_m(), 0.01 - 2 * 200e-6);
+  EXPECT_LT(pile.repose().pile_height_m(), 0.01 - grain_diameter_m);
   EXPECT_FALSE(reached(pile));
 }
 
