@@ -522,7 +522,9 @@ void Simulation::set_angular_velocity(uint32_t b, const Vec3& omega) {
 
 int Simulation::thread_count() const { return config_.threads > 0 ? config_.threads : omp_get_max_threads(); }
 
-int Simulation::body_threads() const { return bodies_.size() >= kParallelBodies ? thread_count() : 1; }
+int Simulation::step_threads() const {
+  return bodies_.size() + neighbors_.pair_count() >= config_.parallel_work_min ? thread_count() : 1;
+}
 
 const size_t* Simulation::body_ranges(int threads) {
   // A thread's drift, reduction and kick take the bodies its contacts read and
@@ -553,7 +555,7 @@ const size_t* Simulation::body_ranges(int threads) {
 
 void Simulation::update_sphere_positions() {
   const MemberSphereArrays members(bodies_, spheres_);
-  const int threads = body_threads();
+  const int threads = step_threads();
   parallel_ranges(body_ranges(threads), threads, [=](size_t b) { place_member_spheres(members, b); });
 }
 
@@ -642,7 +644,7 @@ void Simulation::compute_forces(bool closing_kick) {
   // of the full-step velocities for synchronized Verlet, which step's drift pass
   // formed, the bodies' own (the half-step ones) otherwise.
   const bool estimate = config_.synchronized_verlet && forces_ready_;
-  const int threads = thread_count();
+  const int threads = step_threads();
   const std::vector<Vec3>& vel_seen = estimate ? vel_est_ : bodies_.vel;
   const std::vector<Vec3>& omega_seen = estimate ? omega_est_ : bodies_.omega;
 
@@ -658,8 +660,11 @@ void Simulation::compute_forces(bool closing_kick) {
   // clears only those ranges. Spheres are split into blocks, two a thread, so on
   // a large bed each thread touches about its blocks (memory traffic, not
   // arithmetic, limits two threads there: docs/performance.md).
-  thread_force_.resize(threads);
-  thread_torque_.resize(threads);
+  // Buffers of threads a small step leaves out stay zero for when they return.
+  if (thread_force_.size() < static_cast<size_t>(threads)) {
+    thread_force_.resize(threads);
+    thread_torque_.resize(threads);
+  }
   thread_pass_.assign(threads, {});
   // Each thread takes an equal share of the spheres and of the listed pairs, in
   // two blocks (VerletList::split_rows). In a pour the falling grains, created
@@ -1252,7 +1257,7 @@ void Simulation::step() {
   }
   Vec3* const vel_est = vel_est_.data();
   Vec3* const omega_est = omega_est_.data();
-  const int drift_threads = body_threads();
+  const int drift_threads = step_threads();
   refresh_body_factors();
   // Each block also tests whether its spheres moved beyond their reach, while
   // they are at hand: the test's own thread region cost as much as the test on

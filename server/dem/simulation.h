@@ -42,6 +42,14 @@ struct SimulationConfig {
   double neighbor_skin_m = 0.0;
   /// Threads of the force loop; 0 leaves OpenMP's default.
   int threads = 0;
+  /// Below this many bodies and listed pairs together a step runs on one thread,
+  /// its force pass included: a second thread's fork, barriers and the cache
+  /// lines it takes from the first cost more than it saves. Two threads began to
+  /// pay at about 1,100 in one of this machine's spells and 2,000-2,300 in its
+  /// slower one, in the `quick` pour and the small pile (docs/performance.md,
+  /// thirty-seventh round). 0: the run's threads at any size (tests of the team
+  /// on small scenes).
+  size_t parallel_work_min = 2048;
   /// Every this many neighbor-list builds (and at the first), the bodies are
   /// renumbered by neighbor-search cell, row by row, so that neighbours sit
   /// near each other in memory: a poured pile's grains arrive in random places,
@@ -95,12 +103,6 @@ struct SimulationStats {
 
 class Simulation {
  public:
-  /// Below this many bodies the per-body passes outside the force pass (drift,
-  /// kick, the rebuild check) stay on one thread: forking costs more than they
-  /// do (docs/performance.md, the pouring pile). The force pass's reduction runs
-  /// on its team at any size. Measured on the thesis scene at two threads
-  /// (docs/performance.md, seventeenth round): 1024 and 2048 alike, 4096 slower.
-  static constexpr size_t kParallelBodies = 2048;
 
   Simulation(SimulationConfig config, InteractionTable interactions);
 
@@ -189,14 +191,17 @@ class Simulation {
   /// old and the new step meet at the boundary).
   void set_time_step(double dt_s) { config_.time_step_s = dt_s; }
 
+  /// Threads the step's passes take now: the run's threads, or one while the
+  /// bodies and listed pairs number below SimulationConfig::parallel_work_min. A
+  /// function of the state alone, so a run and its resumed copy take the same.
+  int step_threads() const;
+
   double kinetic_energy_j() const;
   /// Kinetic plus gravitational potential energy.
   double mechanical_energy_j() const;
 
  private:
   int thread_count() const;
-  /// Threads for the per-body passes: one below kParallelBodies bodies.
-  int body_threads() const;
   /// Bounds (parallel_ranges) of each thread's bodies in a per-body pass: the
   /// bodies of its spheres in the last split of the force loop.
   const size_t* body_ranges(int threads);

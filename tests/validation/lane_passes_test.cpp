@@ -40,6 +40,7 @@ std::unique_ptr<Simulation> scene(const Variant& v, bool lane_passes) {
   c.drag.air_velocity_m_s = Vec3(0.4, 0.0, 0.0);
   c.reorder_interval_builds = 2;
   c.lane_passes = lane_passes;
+  c.parallel_work_min = 0;  // the team's reduction and passes on this small scene too
   InteractionTable table({ice});
   table.set(0, 0, {0.218 * std::pow(kScale, 0.4), 0.3, 0.1, 0.5});
   auto sim = std::make_unique<Simulation>(c, table);

@@ -26,9 +26,10 @@ constexpr double kRadiusM = 0.25e-3;
 // steps), each sphere 1e-3 r into its neighbours, near JKR's resting overlap.
 // The falling ones start `drop_height_radii` above the floor, in layers of
 // `side` by `side`, 3 r apart and 4 r above each other. Every `reorder_interval_builds`
-// builds the bodies are sorted by cell (0: never).
+// builds the bodies are sorted by cell (0: never). The team takes every step, however
+// small the scene, unless `parallel_work_min` says otherwise.
 std::unique_ptr<Simulation> pour(int threads, int side, int layers, int falling, double drop_height_radii,
-                                 uint32_t reorder_interval_builds = 0) {
+                                 uint32_t reorder_interval_builds = 0, size_t parallel_work_min = 0) {
   const MaterialProps ice{"ice", 9.7e9 * kScale, 0.31, 920.0};
   const double r = kRadiusM;
   SimulationConfig c;
@@ -36,6 +37,7 @@ std::unique_ptr<Simulation> pour(int threads, int side, int layers, int falling,
   c.contact.restitution = contact::RestitutionKind::kHiga;
   c.threads = threads;
   c.reorder_interval_builds = reorder_interval_builds;
+  c.parallel_work_min = parallel_work_min;
   InteractionTable table({ice});
   // Frictionless: a contact at the sliding limit one step sooner on one thread
   // than on the other lifts round-off to 1e-6 r within 100 steps.
@@ -79,6 +81,8 @@ TEST(ForcePass, TwoThreadsSplitByPairsMoveAPourAsOneThreadDoes) {
   double worst_m = 0.0, worst_three_m = 0.0;
   for (int i = 0; i < 600; ++i) {
     one->step(), two->step(), three->step();
+    ASSERT_EQ(two->step_threads(), 2);
+    ASSERT_EQ(three->step_threads(), 3);
     worst_m = std::max(worst_m, largest_gap_m(*one, *two));
     worst_three_m = std::max(worst_three_m, largest_gap_m(*one, *three));
   }
@@ -93,13 +97,12 @@ TEST(ForcePass, TwoThreadsSplitByPairsMoveAPourAsOneThreadDoes) {
 }
 
 TEST(ForcePass, TwoThreadsShareThePerBodyPassesOfALargePourAsOneThreadDoes) {
-  // From Simulation::kParallelBodies bodies on, the drift, the kick and the
-  // rebuild check run on every thread, as the force pass's reduction always does,
-  // each over the bodies of its blocks of the force loop (Simulation::body_ranges);
-  // below, they stay on one.
+  // The drift, the kick and the rebuild check run on every thread of the step,
+  // as the force pass does, each over the bodies of its blocks of the force loop
+  // (Simulation::body_ranges).
   const double r = kRadiusM;
   const auto one = pour(1, 16, 12, 1200, 26.0, 2), two = pour(2, 16, 12, 1200, 26.0, 2);
-  ASSERT_GE(one->bodies().size(), Simulation::kParallelBodies);
+  ASSERT_EQ(two->step_threads(), 2);
   double worst_m = 0.0;
   for (int i = 0; i < 300; ++i) {
     one->step(), two->step();
@@ -116,5 +119,37 @@ TEST(ForcePass, TwoThreadsShareThePerBodyPassesOfALargePourAsOneThreadDoes) {
   // With the second thread's front block left out of every per-body pass: 24 r;
   // with the first thread's back block left out of the reduction: 0.013 r; with
   // the rebuild check on two threads never asking for a build: one build, 24 r.
+  EXPECT_LT(worst_m, 1e-12 * r);
+}
+
+TEST(ForcePass, ASmallStepRunsOnOneThreadAndTheTeamTakesOverAsTheSceneGrows) {
+  // Below SimulationConfig::parallel_work_min bodies and listed pairs (the
+  // default) a step runs on one thread whatever the run's threads: a run on two
+  // then has the one-thread run's bits. Spheres added mid-run bring in the team,
+  // its row split and its buffers, and the run goes on as one thread's does but
+  // for round-off.
+  const double r = kRadiusM;
+  const size_t parallel_work_min = SimulationConfig{}.parallel_work_min;
+  const auto one = pour(1, 4, 4, 0, 0.0, 0, parallel_work_min), two = pour(2, 4, 4, 0, 0.0, 0, parallel_work_min);
+  for (int i = 0; i < 100; ++i) {
+    one->step(), two->step();
+    ASSERT_EQ(two->step_threads(), 1);
+  }
+  EXPECT_EQ(largest_gap_m(*one, *two), 0.0);
+  // 2,000 spheres 3 r apart, far above the heap: the scene passes the threshold.
+  for (auto* sim : {one.get(), two.get()}) {
+    for (int k = 0; k < 2000; ++k) {
+      sim->add_sphere(Vec3((k % 20) * 3.0 * r, (k / 20 % 20) * 3.0 * r, (30.0 + 4.0 * (k / 400)) * r),
+                      Vec3(0, 0, -0.3), r, 0);
+    }
+  }
+  ASSERT_GE(two->bodies().size() + two->listed_pairs(), parallel_work_min);
+  double worst_m = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    one->step(), two->step();
+    ASSERT_EQ(two->step_threads(), 2);
+    worst_m = std::max(worst_m, largest_gap_m(*one, *two));
+  }
+  EXPECT_EQ(one->stats().active_contacts, two->stats().active_contacts);
   EXPECT_LT(worst_m, 1e-12 * r);
 }
