@@ -103,7 +103,6 @@ struct SimulationStats {
 
 class Simulation {
  public:
-
   Simulation(SimulationConfig config, InteractionTable interactions);
 
   /// Adds a sphere body and returns its body index.

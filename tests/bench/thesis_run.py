@@ -140,9 +140,11 @@ def summary_lines(rows, end_s, fit_span_s):
 def write_plot(rows, end_s, fit_span_s, path):
     """An SVG of the cost a simulated ms against simulated time: quiet spans as blue
     points, busy ones grey, the line fitted to the latest quiet spans dashed to end_s,
-    the particles present on a second axis."""
+    the particles present on a second axis. A finished run (its last line at end_s)
+    has nothing left to project, so nothing is dashed."""
     span_list = spans(rows)
-    p = project(span_list, rows[-1]["sim"], end_s, fit_span_s)
+    finished = rows[-1]["sim"] >= end_s
+    p = None if finished else project(span_list, rows[-1]["sim"], end_s, fit_span_s)
     width, height, left, right, top, bottom = 760, 420, 64, 72, 40, 48
     pw, ph = width - left - right, height - top - bottom
     y_hi = max([s["cpu_s_per_ms"] for s in span_list if s["share"] >= QUIET_SHARE] +
@@ -184,7 +186,9 @@ def write_plot(rows, end_s, fit_span_s, path):
             f'<text x="{width - 8}" y="{top + ph / 2}" text-anchor="middle" fill="#9a6700" '
             f'transform="rotate(90 {width - 8} {top + ph / 2})">particles present</text>',
             f'<text x="{left}" y="{top - 6}" font-size="11" fill="#57606a">blue: spans with the daemon on both '
-            f'cores; grey: other work beside it; dashed: the rest projected (held, and the fitted line)</text>',
+            f'cores; grey: other work beside it' +
+            ('; the run finished' if finished else '; dashed: the rest projected (held, and the fitted line)') +
+            '</text>',
             "</svg>"]
     with open(path, "w") as f:
         f.write("\n".join(out) + "\n")

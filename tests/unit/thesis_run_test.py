@@ -133,6 +133,17 @@ class ThesisRun(unittest.TestCase):
         ys = [float(c.get("cy")) for c in blue]
         self.assertEqual(ys, sorted(ys, reverse=True))
 
+    def test_a_finished_run_is_plotted_without_a_projection(self):
+        path = os.path.join(self.dir.name, "cost.svg")
+        dashed = lambda: [l for l in ET.parse(path).getroot().findall(f"{SVG}line") if l.get("stroke-dasharray")]
+        tr.write_plot(self.rows, 1.5, 0.3, path)
+        self.assertEqual(len(dashed()), 2)  # the run goes on: the cost held, and the fitted line
+        end_s = self.rows[-1]["sim"]  # the same run, read as one whose stop is where it is now
+        tr.write_plot(self.rows, end_s, 0.3, path)
+        self.assertEqual(dashed(), [])
+        self.assertIn("the run finished", ET.tostring(ET.parse(path).getroot(), encoding="unicode"))
+        self.assertFalse(any("more of two threads" in line for line in tr.summary_lines(self.rows, end_s, 0.3)))
+
 
 if __name__ == "__main__":
     unittest.main()
