@@ -5,8 +5,13 @@ include(GoogleTest)
 function(snowpile_test_suite name label)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE snowpile_jobs snowpile_store snowpile_auth GTest::gtest_main)
-  # One thread per test: ctest runs two at once on the 2-core CI machine.
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} ENVIRONMENT OMP_NUM_THREADS=1 DISCOVERY_TIMEOUT 60)
+  # One thread per test: ctest runs two at once on the 2-core CI machine. A test
+  # that asks for a team of two shares the cores with the other test, so its
+  # threads wait asleep, not spinning: a two-thread pour beside a busy core took
+  # 23 s spinning and 10 s asleep (7 s alone). Waiting changes no result.
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} ENVIRONMENT OMP_NUM_THREADS=1
+                       ENVIRONMENT_MODIFICATION OMP_WAIT_POLICY=set:PASSIVE
+                       DISCOVERY_TIMEOUT 60)
 endfunction()
 
 file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)

@@ -17,10 +17,10 @@ using namespace snowpile;
 
 namespace {
 
-v1::JobSpec quick_pour(double max_time_s) {
+v1::JobSpec quick_pour(double max_time_s, uint32_t threads = 1) {
   auto spec = jobs::parse_spec_json(jobs::presets().at("quick"));
   spec.mutable_repose()->mutable_stop()->set_max_time_s(max_time_s);
-  spec.mutable_repose()->mutable_numerics()->set_threads(1);
+  spec.mutable_repose()->mutable_numerics()->set_threads(threads);
   return jobs::canonicalize(spec);
 }
 
@@ -62,8 +62,8 @@ struct TempDir {
   ~TempDir() { std::filesystem::remove_all(path); }
 };
 
-// Stops `spec` (a 0.2 s pour) at 0.1 s with a checkpoint, resumes it, and expects
-// the uninterrupted run's result to the bit.
+// Stops `spec` (a pour of 0.2-0.3 s) at 0.1 s with a checkpoint, resumes it, and
+// expects the uninterrupted run's result to the bit.
 void expect_resumed_run_matches_uninterrupted(const v1::JobSpec& spec) {
   const auto reference = jobs::run_job(spec);
   ASSERT_GT(reference.repose().pile_particle_count(), 20u) << "the test needs a pile";
@@ -115,6 +115,14 @@ void expect_resumed_run_matches_uninterrupted(const v1::JobSpec& spec) {
 
 TEST(Checkpoint, APourStoppedHalfwayResumesToTheUninterruptedResult) {
   expect_resumed_run_matches_uninterrupted(quick_pour(0.2));
+}
+
+TEST(Checkpoint, APourOnTwoThreadsResumesToTheUninterruptedResultAcrossTheTeamsStart) {
+  // quick's steps run on one thread until its bodies and listed pairs reach
+  // SimulationConfig::parallel_work_min, past 0.2 s (1,812 at 0.20 s, 2,394 at
+  // 0.29 s: docs/performance.md, thirty-seventh round). The resumed run restores
+  // the neighbor list, so it takes the team at the same step.
+  expect_resumed_run_matches_uninterrupted(quick_pour(0.3, 2));
 }
 
 TEST(Checkpoint, RollingSpringsResumeAsTheyWere) {
