@@ -119,9 +119,9 @@ snowpile::v1::JobSpec load_spec(const std::string& kind, const std::string& spec
       std::string names;
       for (const auto& [n, _] : table) names += " " + n;
       if (preset.empty()) {
-        // A pile has no one default: the thesis's takes hours, quick's half a minute.
+        // A pile has no one default: the thesis's takes hours, quick's ten seconds.
         throw SpecError("--preset", "a '" + kind + "' job needs --preset NAME or --spec FILE (--preset quick: a first look " +
-                                        "in about half a minute; --preset thesis: the thesis pile, hours on 2 cores; " +
+                                        "in about ten seconds; --preset thesis: the thesis pile, hours on 2 cores; " +
                                         "`snowpile presets` says what each is); presets:" + names);
       }
       throw SpecError("--preset", "no preset named '" + name + "'; presets:" + names);
@@ -239,7 +239,7 @@ int main(int argc, char** argv) {
       "Tanneru 2020, 'Snow contamination on cars'. Parameters are the fields of the\n"
       "JobSpec proto (proto/snowpile/v1/spec.proto); units are in the field names.\n\n"
       "Examples:\n"
-      "  snowpile run repose --preset quick                    a small pile in about half a minute\n"
+      "  snowpile run repose --preset quick                    a small pile in about ten seconds\n"
       "  snowpile run repose --preset thesis --output out/     the thesis pile, particles for ParaView\n"
       "  snowpile measure out/final.vtp                        re-measure a pile from its particles\n"
       "  snowpile run impact                                   thesis defaults\n"
