@@ -4,7 +4,10 @@
 // contact_steps_per_s (each touching pair once a step).
 #include <benchmark/benchmark.h>
 
+#include <omp.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -13,6 +16,7 @@
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/forces/drag.h"
 #include "server/dem/neighbor/verlet_list.h"
+#include "server/dem/parallel.h"
 #include "server/dem/scenes/repose.h"
 #include "server/dem/simulation.h"
 #include "server/dem/timestep.h"
@@ -348,5 +352,42 @@ BENCHMARK(BM_PouringPile)
     ->Unit(benchmark::kSecond);
 
 }  // namespace
+
+// What a step's team of two costs on this host before any work: a fork, one
+// barrier and the join (a small step on two threads pays about three of these,
+// the drift's and the force pass's regions), and the time a cache line takes to
+// go from one thread to the other and back. Both move with the host's spells,
+// which decide whether two threads pay on a small scene (docs/performance.md,
+// thirty-seventh round): run these first when two-thread timings disagree.
+void BM_TeamForkAndBarrier(benchmark::State& state) {
+  for (auto _ : state) {
+    parallel_team(2, [](int) {
+#pragma omp barrier
+    });
+  }
+}
+BENCHMARK(BM_TeamForkAndBarrier)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+
+void BM_CacheLineRoundTrip(benchmark::State& state) {
+  constexpr int kTrips = 10000;
+  alignas(64) std::atomic<int> token{0};
+  for (auto _ : state) {
+    token.store(0, std::memory_order_relaxed);
+#pragma omp parallel num_threads(2)
+    {
+      const int me = omp_get_thread_num();
+      for (int k = 0; k < kTrips; ++k) {
+        // Thread 0 passes the token on at even counts, thread 1 at odd ones.
+        const int mine = 2 * k + me;
+        while (token.load(std::memory_order_acquire) != mine) {
+        }
+        token.store(mine + 1, std::memory_order_release);
+      }
+    }
+  }
+  state.counters["s_a_round_trip"] =
+      benchmark::Counter(kTrips, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_CacheLineRoundTrip)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
 BENCHMARK_MAIN();
