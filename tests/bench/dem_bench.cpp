@@ -351,8 +351,6 @@ BENCHMARK(BM_PouringPile)
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 
-}  // namespace
-
 // What a step's team of two costs on this host before any work: a fork, one
 // barrier and the join (a small step on two threads pays about three of these,
 // the drift's and the force pass's regions), and the time a cache line takes to
@@ -371,23 +369,33 @@ BENCHMARK(BM_TeamForkAndBarrier)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 void BM_CacheLineRoundTrip(benchmark::State& state) {
   constexpr int kTrips = 10000;
   alignas(64) std::atomic<int> token{0};
+  int team = 2;
   for (auto _ : state) {
     token.store(0, std::memory_order_relaxed);
 #pragma omp parallel num_threads(2)
     {
+      // A team of one (OMP_THREAD_LIMIT=1) would wait for itself for ever.
+#pragma omp single
+      team = omp_get_num_threads();
       const int me = omp_get_thread_num();
-      for (int k = 0; k < kTrips; ++k) {
-        // Thread 0 passes the token on at even counts, thread 1 at odd ones.
+      // Thread 0 passes the token on at even counts, thread 1 at odd ones.
+      for (int k = 0; k < kTrips && team == 2; ++k) {
         const int mine = 2 * k + me;
         while (token.load(std::memory_order_acquire) != mine) {
         }
         token.store(mine + 1, std::memory_order_release);
       }
     }
+    if (team != 2) {
+      state.SkipWithError("no team of two threads");
+      break;
+    }
   }
   state.counters["s_a_round_trip"] =
       benchmark::Counter(kTrips, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_CacheLineRoundTrip)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+}  // namespace
 
 BENCHMARK_MAIN();
