@@ -40,7 +40,8 @@ struct SimulationConfig {
   /// Verlet skin; 0 starts at 0.4 of the smallest radius and adapts it to how
   /// often the list is rebuilt (Simulation::adapt_skin).
   double neighbor_skin_m = 0.0;
-  /// Threads of the force loop; 0 leaves OpenMP's default.
+  /// Threads of a step's passes; 0 leaves OpenMP's default. A small step takes
+  /// one of them (parallel_work_min).
   int threads = 0;
   /// Below this many bodies and listed pairs together a step runs on one thread,
   /// its force pass included: a second thread's fork, barriers and the cache

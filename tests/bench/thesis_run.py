@@ -105,6 +105,11 @@ def project(span_list, now_s, end_s, fit_span_s=0.3):
             "held_cpu_s": left_ms * held, "line_cpu_s": left_ms * (a + b * (now_s + end_s) / 2)}
 
 
+def finished(rows, end_s):
+    """Whether the log's last line is at the run's stop: nothing is left to project."""
+    return rows[-1]["sim"] >= end_s
+
+
 def summary_lines(rows, end_s, fit_span_s):
     segments = daemons(rows)
     wall = sum(s["wall"] for s in segments.values())
@@ -122,7 +127,7 @@ def summary_lines(rows, end_s, fit_span_s):
     out.append(f"other work on the machine meanwhile: {other / 3600:.2f} CPU h; "
                f"the run alone: between {max(wall - other, 0.0) / 3600:.2f} and {wall / 3600:.2f} h")
     now = rows[-1]
-    if now["sim"] >= end_s:
+    if finished(rows, end_s):
         return out
     p = project(spans(rows), now["sim"], end_s, fit_span_s)
     if p is None:
@@ -143,8 +148,8 @@ def write_plot(rows, end_s, fit_span_s, path):
     the particles present on a second axis. A finished run (its last line at end_s)
     has nothing left to project, so nothing is dashed."""
     span_list = spans(rows)
-    finished = rows[-1]["sim"] >= end_s
-    p = None if finished else project(span_list, rows[-1]["sim"], end_s, fit_span_s)
+    done = finished(rows, end_s)
+    p = None if done else project(span_list, rows[-1]["sim"], end_s, fit_span_s)
     width, height, left, right, top, bottom = 760, 420, 64, 72, 40, 48
     pw, ph = width - left - right, height - top - bottom
     y_hi = max([s["cpu_s_per_ms"] for s in span_list if s["share"] >= QUIET_SHARE] +
@@ -187,7 +192,7 @@ def write_plot(rows, end_s, fit_span_s, path):
             f'transform="rotate(90 {width - 8} {top + ph / 2})">particles present</text>',
             f'<text x="{left}" y="{top - 6}" font-size="11" fill="#57606a">blue: spans with the daemon on both '
             f'cores; grey: other work beside it' +
-            ('; the run finished' if finished else '; dashed: the rest projected (held, and the fitted line)') +
+            ('; the run finished' if done else '; dashed: the rest projected (held, and the fitted line)') +
             '</text>',
             "</svg>"]
     with open(path, "w") as f:

@@ -64,8 +64,10 @@ struct TempDir {
 
 // Stops `spec` (a pour of 0.2-0.3 s) at 0.1 s with a checkpoint, resumes it, and
 // expects the uninterrupted run's result to the bit.
-void expect_resumed_run_matches_uninterrupted(const v1::JobSpec& spec) {
+// The uninterrupted run's result goes to `reference_out` where one is given.
+void expect_resumed_run_matches_uninterrupted(const v1::JobSpec& spec, v1::JobResult* reference_out = nullptr) {
   const auto reference = jobs::run_job(spec);
+  if (reference_out) *reference_out = reference;
   ASSERT_GT(reference.repose().pile_particle_count(), 20u) << "the test needs a pile";
 
   TempDir dir;
@@ -122,7 +124,10 @@ TEST(Checkpoint, APourOnTwoThreadsResumesToTheUninterruptedResultAcrossTheTeamsS
   // SimulationConfig::parallel_work_min, past 0.2 s (1,812 at 0.20 s, 2,394 at
   // 0.29 s: docs/performance.md, thirty-seventh round). The resumed run restores
   // the neighbor list, so it takes the team at the same step.
-  expect_resumed_run_matches_uninterrupted(quick_pour(0.3, 2));
+  v1::JobResult two;
+  expect_resumed_run_matches_uninterrupted(quick_pour(0.3, 2), &two);
+  // Had the team never taken a step, the pour would be one thread's to the bit.
+  EXPECT_NE(two.repose().angle_of_repose_deg(), jobs::run_job(quick_pour(0.3, 1)).repose().angle_of_repose_deg());
 }
 
 TEST(Checkpoint, RollingSpringsResumeAsTheyWere) {
