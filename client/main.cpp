@@ -12,6 +12,8 @@
 #include <iostream>
 #include <limits>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include <google/protobuf/descriptor.h>
 
@@ -86,6 +88,24 @@ void print_message(const pb::Message& msg, const std::string& indent) {
   }
 }
 
+// LAMMPS's "timing breakdown" at the end of a run: each section's seconds and
+// share of this process's wall time, the step's parts first.
+void print_time_breakdown(const snowpile::v1::TimeBreakdown& t) {
+  if (t.wall_s() <= 0.0) return;
+  const std::vector<std::pair<const char*, double>> rows = {
+      {"force      contact laws, body forces, closing half kick", t.force_s()},
+      {"neighbor   list rebuilds, cell sorts", t.neighbor_s()},
+      {"drift      first half kick, drift, reach test", t.drift_s()},
+      {"scene      insertion, freezing, removal, pile checks", t.scene_s()},
+      {"output     particle files, checkpoints", t.output_s()},
+      {"other      setup, resuming, measuring", t.other_s()},
+  };
+  std::printf("\nwhere this process's %.3g s of wall time went\n", t.wall_s());
+  for (const auto& [what, seconds] : rows) {
+    std::printf("  %-56s %10.3f s %6.1f%%\n", what, seconds, 100.0 * seconds / t.wall_s());
+  }
+}
+
 void print_human(const snowpile::v1::JobSpec& spec, const snowpile::v1::JobResult& result) {
   if (!spec.name().empty()) std::printf("%s\n\n", spec.name().c_str());
   const auto* refl = result.GetReflection();
@@ -97,6 +117,7 @@ void print_human(const snowpile::v1::JobSpec& spec, const snowpile::v1::JobResul
   const auto& s = result.stats();
   std::printf("\nrun\n");
   print_message(s, "  ");
+  print_time_breakdown(s.time_breakdown());
   for (const auto& r : s.interactions()) {
     std::printf("\ninteraction %s-%s\n", r.material_a().c_str(), r.material_b().c_str());
     print_message(r, "  ");

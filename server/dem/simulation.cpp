@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -1231,6 +1232,15 @@ void Simulation::adapt_skin() {
 }
 
 void Simulation::step() {
+  // Each part's wall time goes to its section as it ends: four clock reads a
+  // step, 25 ns each on kvm-clock (docs/performance.md, thirty-eighth round).
+  using Clock = std::chrono::steady_clock;
+  auto mark = Clock::now();
+  auto charge = [&mark](double& section_s) {
+    const auto now = Clock::now();
+    section_s += std::chrono::duration<double>(now - mark).count();
+    mark = now;
+  };
   const double dt = config_.time_step_s;
   if (neighbors_.skin_m() <= 0.0) {
     const double r_min = smallest_radius_m();
@@ -1240,9 +1250,11 @@ void Simulation::step() {
   if (!forces_ready_) {
     update_sphere_positions();
     rebuild_neighbors();
+    charge(step_times_.neighbor_s);
     compute_forces();
     forces_ready_ = true;
     energy_reference_j_ = mechanical_energy_j();
+    charge(step_times_.force_s);
   }
   const size_t nb = bodies_.size();
   // One pass over the bodies before the forces: the first half kick and the
@@ -1292,6 +1304,7 @@ void Simulation::step() {
       }
     });
   }
+  charge(step_times_.drift_s);
   ++steps_since_rebuild_;
   // A few spheres poured in since the last build are listed on their own; a
   // rebuild for each grain a pour adds was two thirds of the small pile's builds.
@@ -1305,6 +1318,7 @@ void Simulation::step() {
     rebuild_neighbors();
     steps_since_rebuild_ = 0;
   }
+  charge(step_times_.neighbor_s);
   // The closing half kick runs in the force pass, body by body as each force is
   // whole: its own thread region cost as much as the kick on the thesis scene's
   // two threads (docs/performance.md, eighteenth round). The bodies woken by
@@ -1319,6 +1333,7 @@ void Simulation::step() {
   if (config_.energy_check_interval_steps > 0 && stats_.steps % config_.energy_check_interval_steps == 0) {
     check_energy();
   }
+  charge(step_times_.force_s);
 }
 
 template <class Self, class Archive>

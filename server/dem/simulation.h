@@ -102,6 +102,16 @@ struct SimulationStats {
   uint32_t active_contacts = 0;  // in the last force evaluation
 };
 
+/// Wall time inside step(), by part, as LAMMPS's timing breakdown splits a run:
+/// this process's steps only (not saved with the state: a resumed run's earlier
+/// processes ran on other clocks).
+struct StepTimes {
+  double drift_s = 0.0;     // first half kick, drift, member spheres, reach test
+  double neighbor_s = 0.0;  // grains listed on their own, list rebuilds, cell sorts
+  double force_s = 0.0;     // contact laws, body forces, closing half kick, waking, energy check
+  double total_s() const { return drift_s + neighbor_s + force_s; }
+};
+
 class Simulation {
  public:
   Simulation(SimulationConfig config, InteractionTable interactions);
@@ -179,6 +189,7 @@ class Simulation {
   const SimulationConfig& config() const { return config_; }
   const InteractionTable& interactions() const { return interactions_; }
   const SimulationStats& stats() const { return stats_; }
+  const StepTimes& step_times() const { return step_times_; }
   double time_s() const { return stats_.simulated_time_s; }
 
   /// The whole mutable state (bodies, spheres, neighbor list with contact
@@ -288,6 +299,7 @@ class Simulation {
   std::array<uint64_t, 2> busy_rows_of_ = {UINT64_MAX, 0};
   std::vector<size_t> body_bounds_;  // scratch of body_ranges
   SimulationStats stats_;
+  StepTimes step_times_;
   bool forces_ready_ = false;
   double energy_reference_j_ = 0.0;  // E at start plus energy put in since
   double energy_scale_j_ = 0.0;

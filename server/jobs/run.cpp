@@ -44,7 +44,7 @@ v1::InteractionReport interaction_report(const std::string& a, const std::string
 namespace {
 
 void fill_stats(v1::RunStats& out, const dem::SimulationStats& s, double wall_time_s, const TimeStepPlan& plan,
-                double modulus_scale, uint32_t threads) {
+                double modulus_scale, uint32_t threads, const dem::TimeBreakdown& times) {
   out.set_simulated_time_s(s.simulated_time_s);
   out.set_steps(s.steps);
   out.set_resumed_from_s(-1.0);
@@ -59,6 +59,14 @@ void fill_stats(v1::RunStats& out, const dem::SimulationStats& s, double wall_ti
   out.set_youngs_modulus_scale(modulus_scale);
   out.set_threads(threads);
   out.set_core_version(SNOWPILE_CORE_VERSION);
+  auto* t = out.mutable_time_breakdown();
+  t->set_force_s(times.force_s);
+  t->set_neighbor_s(times.neighbor_s);
+  t->set_drift_s(times.drift_s);
+  t->set_scene_s(times.scene_s);
+  t->set_output_s(times.output_s);
+  t->set_other_s(times.other_s);
+  t->set_wall_s(times.wall_s);
 }
 
 void add_report(v1::JobResult& result, const std::string& a, const std::string& b,
@@ -104,7 +112,7 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     r->set_particles_file(o.particles_file);
     r->set_flank_method(o.angle.method == dem::FlankMethod::kRadialBins ? "radial_bins" : "height_bins");
     fill_stats(*result.mutable_stats(), o.stats, o.wall_time_s, plan, t.numerics().youngs_modulus_scale(),
-               t.numerics().threads());
+               t.numerics().threads(), o.time_breakdown);
     result.mutable_stats()->set_particles_created(o.created);
     result.mutable_stats()->set_particles_deleted(o.deleted);
     result.mutable_stats()->set_particles_frozen(o.frozen_at_end);
@@ -148,7 +156,7 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     r->set_tangential_impulse_n_s(o.tangential_impulse_n_s);
     r->set_energy_lost_j(o.energy_lost_j);
     fill_stats(*result.mutable_stats(), o.stats, o.wall_time_s, plan, t.numerics().youngs_modulus_scale(),
-               t.numerics().threads());
+               t.numerics().threads(), o.time_breakdown);
     const double r_eff = scene.target_is_sphere ? dem::contact::effective_radius(scene.radius_m, scene.target_radius_m)
                                                 : scene.radius_m;
     add_report(result, t.particle_material().name(),
@@ -172,7 +180,7 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
       p->set_force_n(force);
     }
     fill_stats(*result.mutable_stats(), o.stats, o.wall_time_s, plan, t.numerics().youngs_modulus_scale(),
-               t.numerics().threads());
+               t.numerics().threads(), o.time_breakdown);
     const double r_eff = scene.target_is_sphere ? 0.5 * scene.radius_m : scene.radius_m;
     add_report(result, t.particle_material().name(),
                scene.target_is_sphere ? t.particle_material().name() : t.wall_material().name(), scene.sim.contact,

@@ -2,6 +2,7 @@
 # snowpile's local commands. `snowpile measure` on a particle file: a cone of known
 # slope reads its angle, and each option out of its spec field's range exits 2 naming
 # the option and the range. `snowpile run --output` on a file exits 2 before running.
+# A run ends with where its wall time went.
 # usage: cli_local_test.sh SNOWPILE
 set -euo pipefail
 cli=$1
@@ -55,4 +56,15 @@ rc=0
 "$cli" run repose > /dev/null 2> "$tmp/err" || rc=$?
 check "run repose without a preset: exit 2, naming --preset and the two piles" bash -c \
   "test $rc -eq 2 && grep -qF -- \"a 'repose' job needs --preset NAME or --spec FILE (--preset quick\" '$tmp/err'"
+# The timing breakdown that ends a run, as LAMMPS's: in --json for scripts (zero
+# sections are left out, as proto3 JSON leaves out zeros), and as a table.
+"$cli" run impact --json > "$tmp/impact.json"
+check "run --json: stats.time_breakdown's sections add up to its wall_s" python3 -c "
+import json, sys
+t = json.load(open(sys.argv[1]))['stats']['time_breakdown']
+sections = sum(t.get(k, 0.0) for k in ('force_s', 'neighbor_s', 'drift_s', 'scene_s', 'output_s', 'other_s'))
+sys.exit(0 if t['force_s'] > 0 and all(v >= 0 for v in t.values()) and abs(sections - t['wall_s']) <= 1e-9 * t['wall_s'] else 1)" "$tmp/impact.json"
+"$cli" run impact --quiet > "$tmp/impact.txt"
+check "run: the table names each section with its share" bash -c \
+  "grep -q \"^where this process's .* s of wall time went\" '$tmp/impact.txt' && grep -qE '^  force .* s +[0-9.]+%' '$tmp/impact.txt'"
 [[ $failures -eq 0 ]] || { echo "$failures check(s) failed"; exit 1; }

@@ -122,6 +122,29 @@ function keyValueTable(rows, id) {
   })));
 }
 
+// Where the run's wall time went (RunStats.time_breakdown), as LAMMPS ends a run:
+// each section's seconds and its share of the process's wall time, as a bar.
+const TIME_SECTIONS = [
+  ['force_s', 'force', 'contact laws, body forces, closing half kick'],
+  ['neighbor_s', 'neighbor', 'list rebuilds, cell sorts'],
+  ['drift_s', 'drift', 'first half kick, drift, reach test'],
+  ['scene_s', 'scene', 'insertion, freezing, removal, pile checks'],
+  ['output_s', 'output', 'particle files, checkpoints'],
+  ['other_s', 'other', 'setup, resuming, measuring'],
+];
+function timeTable(breakdown) {
+  const wall = breakdown.wall_s;
+  return h('table', { id: 'time-table' }, h('tbody', {}, ...TIME_SECTIONS.map(([key, name, what]) => {
+    const seconds = breakdown[key] || 0;  // proto3 JSON leaves zeros out
+    const share = (100 * seconds) / wall;
+    const fill = h('div', { class: 'fill' });
+    fill.style.width = `${share.toFixed(1)}%`;  // through the CSSOM: the CSP refuses style attributes
+    return h('tr', { 'data-section': name }, h('td', {}, name), h('td', { class: 'muted' }, what),
+      h('td', { class: 'num' }, `${fmt(seconds, 3)} s`), h('td', {}, h('div', { class: 'bar' }, fill)),
+      h('td', { class: 'num share' }, `${share.toFixed(1)}%`));
+  })));
+}
+
 function scalars(message) {
   return Object.entries(message || {}).filter(([, v]) => typeof v !== 'object');
 }
@@ -180,7 +203,11 @@ async function jobPage(id) {
     if (job.result) {
       const kind = repose || job.result.impact || job.result.pulloff || {};
       cards.push(h('div', { class: 'card' }, h('h2', {}, 'Metrics'), keyValueTable(scalars(kind), 'metrics-table'),
-        h('h2', {}, 'Run'), keyValueTable(scalars(job.result.stats), 'stats-table')));
+        h('h2', {}, 'Run'), keyValueTable(scalars(job.result.stats), 'stats-table'),
+        ...(job.result.stats?.time_breakdown?.wall_s > 0
+          ? [h('h2', {}, `Where this process's ${fmt(job.result.stats.time_breakdown.wall_s, 3)} s of wall time went`),
+              timeTable(job.result.stats.time_breakdown)]
+          : [])));
     }
     cards.push(h('div', { class: 'card' }, h('h2', {}, 'Parameters (canonical spec)'),
       h('div', { class: 'scroll' }, keyValueTable(flatten('', job.spec, []), 'spec-table'))));

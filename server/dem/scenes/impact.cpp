@@ -83,6 +83,7 @@ ImpactOutcome run_impact(const ImpactScene& scene, const RunControl& control) {
   out.energy_lost_j = energy_in - sim.kinetic_energy_j();
   out.stats = sim.stats();
   out.wall_time_s = loop.wall_time_s();
+  out.time_breakdown = loop.time_breakdown();
   return out;
 }
 

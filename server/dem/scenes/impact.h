@@ -34,6 +34,7 @@ struct ImpactOutcome {
   double energy_lost_j = 0.0;
   SimulationStats stats;
   double wall_time_s = 0.0;
+  TimeBreakdown time_breakdown;    // this process's wall time by section
 };
 
 ImpactOutcome run_impact(const ImpactScene& scene, const RunControl& control = {});

@@ -80,6 +80,7 @@ PulloffOutcome run_pulloff(const PulloffScene& scene, const RunControl& control)
   out.detachment_overlap_m = last_active_overlap;
   out.stats = sim.stats();
   out.wall_time_s = loop.wall_time_s();
+  out.time_breakdown = loop.time_breakdown();
   return out;
 }
 

@@ -31,6 +31,7 @@ struct PulloffOutcome {
   std::vector<std::pair<double, double>> curve;  // (overlap m, force n)
   SimulationStats stats;
   double wall_time_s = 0.0;
+  TimeBreakdown time_breakdown;    // this process's wall time by section
 };
 
 PulloffOutcome run_pulloff(const PulloffScene& scene, const RunControl& control = {});

@@ -92,17 +92,19 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
 
   ReposeOutcome out;
   std::vector<std::pair<double, std::string>> frames;
-  auto write_frame = [&]() {
-    char name[64];
-    std::snprintf(name, sizeof name, "frame_%05zu.vtp", frames.size());
-    write_vtp(sim, (std::filesystem::path(config.output_dir) / name).string());
-    frames.emplace_back(sim.time_s(), name);
-  };
   if (!config.output_dir.empty()) {
     if (const auto why = make_output_folder(config.output_dir); !why.empty()) throw std::runtime_error(why);
   }
 
   StepLoop loop(sim, control, config.max_time_s);
+  auto write_frame = [&] {
+    loop.output([&] {
+      char name[64];
+      std::snprintf(name, sizeof name, "frame_%05zu.vtp", frames.size());
+      write_vtp(sim, (std::filesystem::path(config.output_dir) / name).string());
+      frames.emplace_back(sim.time_s(), name);
+    });
+  };
   bool pouring = true;
   double next_insert = 0.0, next_removal = config.removal_interval_s, next_mass_check = config.mass_window_s;
   double next_frame = config.frame_interval_s > 0.0 && !config.output_dir.empty() ? 0.0 : 1e300;
@@ -120,13 +122,15 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
             out.deleted, out.pour_time_s, out.large_steps, frames);
   };
   auto save = [&] {
-    StateWriter w;
-    sim.save_state(w);
-    hopper.save_state(w);
-    freezer.save_state(w);
-    pour_state(w);
-    w.put(earlier_wall_time_s + loop.wall_time_s());
-    write_checkpoint(control.checkpoint_path, control.checkpoint_key, w.bytes());
+    loop.output([&] {
+      StateWriter w;
+      sim.save_state(w);
+      hopper.save_state(w);
+      freezer.save_state(w);
+      pour_state(w);
+      w.put(earlier_wall_time_s + loop.wall_time_s());
+      write_checkpoint(control.checkpoint_path, control.checkpoint_key, w.bytes());
+    });
     ++out.checkpoints_written;
   };
   if (!control.checkpoint_path.empty()) {
@@ -243,13 +247,14 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   out.frozen_at_end = sim.frozen_count();
   if (!config.output_dir.empty()) {
     out.particles_file = (std::filesystem::path(config.output_dir) / "final.vtp").string();
-    write_vtp(sim, out.particles_file);
+    loop.output([&] { write_vtp(sim, out.particles_file); });
     if (!frames.empty()) {
       write_frame();
-      write_pvd(frames, (std::filesystem::path(config.output_dir) / "frames.pvd").string());
+      loop.output([&] { write_pvd(frames, (std::filesystem::path(config.output_dir) / "frames.pvd").string()); });
     }
   }
   out.wall_time_s = earlier_wall_time_s + loop.wall_time_s();
+  out.time_breakdown = loop.time_breakdown();
   loop.report(1.0, out.pile_mass_kg);
   return out;
 }

@@ -65,6 +65,7 @@ struct ReposeOutcome {
   double first_arrival_speed_m_s = 0.0;
   double first_arrival_radius_m = 0.0;
   double wall_time_s = 0.0;        // of every run that led here, resumed ones included
+  TimeBreakdown time_breakdown;    // this process's wall time by section
   std::string particles_file;      // final .vtp when output_dir was set
   double resumed_from_s = -1.0;    // simulated time of the checkpoint resumed from, -1: none
   uint32_t checkpoints_written = 0;

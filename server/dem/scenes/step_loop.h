@@ -1,6 +1,7 @@
 #pragma once
-/// Shared bookkeeping of a scene's step loop: cancel checks between steps and
-/// progress reports at a wall-clock interval.
+/// Shared bookkeeping of a scene's step loop: cancel checks between steps,
+/// progress reports at a wall-clock interval, and where the wall time went.
+#include <algorithm>
 #include <chrono>
 
 #include "server/dem/run_control.h"
@@ -17,7 +18,8 @@ class StepLoop {
         start_(Clock::now()),
         last_(start_),
         rate_start_(start_),
-        rate_start_steps_(sim.stats().steps) {}
+        rate_start_steps_(sim.stats().steps),
+        step_mark_(start_) {}
 
   /// Call once the scene has loaded a checkpoint: the steps it holds were not run
   /// by this process, so the reported rate counts from here (with them, a resumed
@@ -26,14 +28,20 @@ class StepLoop {
   void resumed() {
     rate_start_ = Clock::now();
     rate_start_steps_ = sim_.stats().steps;
+    step_mark_ = rate_start_;
   }
 
   /// Call after every step. Throws Cancelled when the token is set.
   void after_step(double fraction, double pile_mass_kg = 0.0) {
+    // The time between two calls is a step and the scene's work around it.
+    const auto now = Clock::now();
+    loop_s_ += std::chrono::duration<double>(now - step_mark_).count();
+    step_mark_ = now;
+    loop_output_s_ += pending_output_s_;
+    pending_output_s_ = 0.0;
     if ((++count_ & 255u) != 0) return;
     if (control_.cancel && control_.cancel->load(std::memory_order_relaxed)) throw Cancelled();
     if (!control_.observer) return;
-    const auto now = Clock::now();
     if (std::chrono::duration<double>(now - last_).count() < control_.report_interval_s) return;
     last_ = now;
     report(fraction, pile_mass_kg);
@@ -56,6 +64,30 @@ class StepLoop {
 
   double wall_time_s() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
 
+  /// Runs `write` (a frame, a checkpoint, the final particles) and charges its
+  /// time to output_s, not to the step whose window it fell in.
+  template <class Write>
+  void output(Write&& write) {
+    const auto begin = Clock::now();
+    write();
+    pending_output_s_ += std::chrono::duration<double>(Clock::now() - begin).count();
+  }
+
+  /// This process's wall time by section. The scene's share is what the windows
+  /// between after_step calls held besides the steps and the output in them.
+  TimeBreakdown time_breakdown() const {
+    const StepTimes& step = sim_.step_times();
+    TimeBreakdown t;
+    t.drift_s = step.drift_s;
+    t.neighbor_s = step.neighbor_s;
+    t.force_s = step.force_s;
+    t.output_s = loop_output_s_ + pending_output_s_;
+    t.scene_s = std::max(0.0, loop_s_ - step.total_s() - loop_output_s_);
+    t.wall_s = wall_time_s();
+    t.other_s = std::max(0.0, t.wall_s - step.total_s() - t.scene_s - t.output_s);
+    return t;
+  }
+
  private:
   using Clock = std::chrono::steady_clock;
   const Simulation& sim_;
@@ -64,6 +96,10 @@ class StepLoop {
   Clock::time_point start_, last_;
   Clock::time_point rate_start_;  // steps_per_s counts the steps since then
   uint64_t rate_start_steps_;
+  Clock::time_point step_mark_;  // the last after_step call (or the start)
+  double loop_s_ = 0.0;             // the windows between after_step calls
+  double loop_output_s_ = 0.0;      // output inside those windows
+  double pending_output_s_ = 0.0;   // output since the last call
   unsigned count_ = 0;
 };
 
