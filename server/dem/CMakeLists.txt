@@ -10,6 +10,7 @@ add_library(snowpile_dem STATIC
   integrate/rotation.cpp
   materials.cpp
   neighbor/verlet_list.cpp
+  parallel.cpp
   scenes/impact.cpp
   scenes/pulloff.cpp
   scenes/repose.cpp

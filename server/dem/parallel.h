@@ -1,17 +1,65 @@
 #pragma once
-/// OpenMP regions that cost nothing on one thread. libgomp gives a one-thread
-/// region (num_threads(1), or an if clause that is false) a team of its own, and
-/// every barrier of that team ends in a futex system call, waking nobody. A step
-/// passed nine such barriers in six regions: on the one-thread small pile that was
-/// 20% of the run in libgomp and the kernel (docs/performance.md, sixth profile
-/// round). So on one thread these run the work as plain calls. Worksharing and
-/// barriers inside `team_body` are orphaned constructs: outside a region they run
-/// on the calling thread alone and their barriers return at once.
-#include <omp.h>
-
+/// The team of threads that every parallel pass of a step runs on. It stays
+/// between regions, its threads polling for the next one and then blocking, as
+/// libgomp's do; a region costs two cache-line handoffs where libgomp's fork and
+/// join took about 4 µs a region on the 2-core machine (BM_TeamForkAndBarrier),
+/// more than the drift that a region of `quick` held (docs/performance.md,
+/// thirty-eighth round). On one thread a region is a plain call: no team, and a
+/// barrier inside it returns at once, as an orphaned `omp barrier` does.
+#include <atomic>
 #include <cstddef>
+#include <cstdint>
+#include <thread>
+#include <vector>
 
 namespace snowpile::dem {
+
+/// A calling thread's team: the caller is thread 0 of each region, and the
+/// team's own threads, started when a region first asks for them, are 1, 2, ...
+/// Each thread that opens regions has a team of its own (the daemon's job
+/// workers each run their own pours), as each has its own OpenMP pool.
+class ThreadTeam {
+ public:
+  static ThreadTeam& of_this_thread();
+  /// The team whose region the calling thread is in, null outside any.
+  static ThreadTeam* region_team();
+  ~ThreadTeam();
+  ThreadTeam(const ThreadTeam&) = delete;
+  ThreadTeam& operator=(const ThreadTeam&) = delete;
+
+  /// body(t) for t = 0 .. threads - 1, t = 0 on the caller; returns when all have.
+  template <class Body>
+  void run(int threads, const Body& body) {
+    run_erased(threads, [](const void* context, int t) { (*static_cast<const Body*>(context))(t); }, &body);
+  }
+  /// Inside a region: waits until each of its threads has come here.
+  void barrier();
+
+ private:
+  using Body = void (*)(const void* context, int t);
+  ThreadTeam();
+  void run_erased(int threads, Body body, const void* context);
+  void work(int t);
+  void release(std::atomic<uint32_t>& word, uint32_t value);
+  void wait_while(const std::atomic<uint32_t>& word, uint32_t value);
+
+  std::vector<std::thread> workers_;
+  uint32_t spin_limit_;
+  int threads_ = 1;
+  Body body_ = nullptr;
+  const void* context_ = nullptr;
+  bool stopping_ = false;
+  // Each word its own cache line: a thread polling one must not lose it to
+  // stores into another.
+  alignas(64) std::atomic<uint32_t> generation_{0};  // one more for each region
+  alignas(64) std::atomic<uint32_t> done_{0};        // workers through this region
+  alignas(64) std::atomic<uint32_t> arrived_{0};     // threads at the barrier
+  alignas(64) std::atomic<uint32_t> barrier_round_{0};
+  alignas(64) std::atomic<uint32_t> sleepers_{0};    // threads blocked, not polling
+};
+
+/// ThreadTeam::barrier of the calling thread's region; returns at once outside one.
+void team_barrier();
 
 /// One of the two index ranges a thread takes from bounds of 2 threads + 1
 /// entries (VerletList::split_rows): [bounds[t], bounds[t + 1]) from the front,
@@ -43,15 +91,13 @@ template <class Block>
     local(bounds[0], bounds[2]);
     return;
   }
-#pragma omp parallel num_threads(threads)
-  {
+  ThreadTeam::of_this_thread().run(threads, [&block, bounds, threads](int t) __attribute__((flatten)) {
     const Block local = block;
-    const int t = omp_get_thread_num();
     for (int part = 0; part < 2; ++part) {
       const IndexRange r = thread_range(bounds, threads, t, part);
       local(r.begin, r.end);
     }
-  }
+  });
 }
 
 /// body(i) for every i of the ranges, as parallel_blocks (which copies `body`
@@ -70,8 +116,7 @@ void parallel_team(int threads, const TeamBody& team_body) {
     team_body(0);
     return;
   }
-#pragma omp parallel num_threads(threads)
-  team_body(omp_get_thread_num());
+  ThreadTeam::of_this_thread().run(threads, team_body);
 }
 
 }  // namespace snowpile::dem

@@ -351,20 +351,29 @@ BENCHMARK(BM_PouringPile)
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 
-// What a step's team of two costs on this host before any work: a fork, one
-// barrier and the join (a small step on two threads pays about three of these,
-// the drift's and the force pass's regions), and the time a cache line takes to
-// go from one thread to the other and back. Both move with the host's spells,
-// which decide whether two threads pay on a small scene (docs/performance.md,
-// thirty-seventh round): run these first when two-thread timings disagree.
-void BM_TeamForkAndBarrier(benchmark::State& state) {
+// What a step's team of two costs on this host before any work: a region, one
+// barrier and the region's end (a small step on two threads opens two regions,
+// the drift's and the force pass's, with two barriers in the second), on
+// snowpile's team (ThreadTeam) and, for comparison, on libgomp's fork and join,
+// which the passes used until the thirty-eighth round; and the time a cache line
+// takes to go from one thread to the other and back. They move with the host's
+// spells, which decide whether two threads pay on a small scene
+// (docs/performance.md, thirty-seventh and thirty-eighth rounds): run these
+// first when two-thread timings disagree.
+void BM_TeamRegionAndBarrier(benchmark::State& state) {
+  for (auto _ : state) parallel_team(2, [](int) { team_barrier(); });
+}
+BENCHMARK(BM_TeamRegionAndBarrier)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+
+void BM_OpenMpForkAndBarrier(benchmark::State& state) {
   for (auto _ : state) {
-    parallel_team(2, [](int) {
+#pragma omp parallel num_threads(2)
+    {
 #pragma omp barrier
-    });
+    }
   }
 }
-BENCHMARK(BM_TeamForkAndBarrier)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+BENCHMARK(BM_OpenMpForkAndBarrier)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
 
 void BM_CacheLineRoundTrip(benchmark::State& state) {
   constexpr int kTrips = 10000;
