@@ -1,4 +1,5 @@
-# The DEM core: Eigen + OpenMP only (DESIGN.md). No gRPC, protobuf or SQLite here.
+# The DEM core: Eigen + OpenMP only (DESIGN.md; OpenMP for its vector loops and the
+# default thread count, its own team for the passes). No gRPC, protobuf or SQLite here.
 add_library(snowpile_dem STATIC
   clump.cpp
   contact/pair_model.cpp

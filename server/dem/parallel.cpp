@@ -67,7 +67,7 @@ void ThreadTeam::wait_while(const std::atomic<uint32_t>& word, uint32_t value) {
   sleepers_.fetch_sub(1, std::memory_order_relaxed);
 }
 
-void ThreadTeam::run_erased(int threads, Body body, const void* context) {
+void ThreadTeam::run_erased(int threads, Body body, const void* context) noexcept {
   if (tls_region_team != nullptr) std::terminate();  // no nested regions
   while (static_cast<int>(workers_.size()) < threads - 1) {
     const int t = static_cast<int>(workers_.size()) + 1;
@@ -87,7 +87,7 @@ void ThreadTeam::run_erased(int threads, Body body, const void* context) {
   for (uint32_t seen; (seen = done_.load(std::memory_order_acquire)) != workers;) wait_while(done_, seen);
 }
 
-void ThreadTeam::work(int t) {
+void ThreadTeam::work(int t) noexcept {
   tls_region_team = this;
   uint32_t seen = 0;
   for (;;) {

@@ -38,8 +38,10 @@ class ThreadTeam {
  private:
   using Body = void (*)(const void* context, int t);
   ThreadTeam();
-  void run_erased(int threads, Body body, const void* context);
-  void work(int t);
+  // noexcept: an exception out of a region ends the program, as out of an
+  // OpenMP region (the other threads would still be running the body).
+  void run_erased(int threads, Body body, const void* context) noexcept;
+  void work(int t) noexcept;
   void release(std::atomic<uint32_t>& word, uint32_t value);
   void wait_while(const std::atomic<uint32_t>& word, uint32_t value);
 
