@@ -46,7 +46,8 @@ class ThreadTeam {
   void wait_while(const std::atomic<uint32_t>& word, uint32_t value);
 
   std::vector<std::thread> workers_;
-  uint32_t spin_limit_;
+  uint32_t pause_polls_ = 0;  // polls a wait makes with a pause between (WaitPolicy)
+  uint32_t yield_polls_ = 0;  // then with the core yielded between
   int threads_ = 1;
   Body body_ = nullptr;
   const void* context_ = nullptr;

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "server/dem/contact/effective.h"
@@ -374,6 +375,59 @@ void BM_OpenMpForkAndBarrier(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_OpenMpForkAndBarrier)->Unit(benchmark::kMicrosecond)->MinTime(1.0);
+
+// Two callers at once, each with a team of two, on the 2-core machine: the
+// daemon's two job workers pouring side by side, or two processes. Each region
+// holds about 10 us of work a thread and a barrier, as a small step's force pass
+// does; 2,000 regions a caller. Here a thread that polls keeps its core from the
+// thread it waits for (docs/performance.md, thirty-eighth round).
+double busy_work(int t) {
+  double x = t + 1.0;
+  for (int k = 0; k < 4000; ++k) x = x * 0.999999 + 1e-9;
+  return x;
+}
+constexpr int kRegionsACaller = 2000;
+
+void BM_TwoTeamsAtOnce(benchmark::State& state) {
+  std::atomic<double> sink{0.0};
+  auto pour = [&] {
+    for (int k = 0; k < kRegionsACaller; ++k) {
+      parallel_team(2, [&](int t) {
+        sink.store(busy_work(t), std::memory_order_relaxed);
+        team_barrier();
+      });
+    }
+  };
+  for (auto _ : state) {
+    std::thread a(pour), b(pour);
+    a.join();
+    b.join();
+  }
+  state.counters["s_a_region"] = benchmark::Counter(kRegionsACaller, benchmark::Counter::kIsIterationInvariantRate |
+                                                                           benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_TwoTeamsAtOnce)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+
+void BM_TwoOpenMpTeamsAtOnce(benchmark::State& state) {
+  std::atomic<double> sink{0.0};
+  auto pour = [&] {
+    for (int k = 0; k < kRegionsACaller; ++k) {
+#pragma omp parallel num_threads(2)
+      {
+        sink.store(busy_work(omp_get_thread_num()), std::memory_order_relaxed);
+#pragma omp barrier
+      }
+    }
+  };
+  for (auto _ : state) {
+    std::thread a(pour), b(pour);
+    a.join();
+    b.join();
+  }
+  state.counters["s_a_region"] = benchmark::Counter(kRegionsACaller, benchmark::Counter::kIsIterationInvariantRate |
+                                                                           benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_TwoOpenMpTeamsAtOnce)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
 void BM_CacheLineRoundTrip(benchmark::State& state) {
   constexpr int kTrips = 10000;

@@ -110,6 +110,23 @@ TEST(Parallel, ABarrierHoldsEveryThreadUntilAllHaveComeWhenTheyPoll) {
   EXPECT_EQ(stale, 0);
 }
 
+// Unset, a waiting thread polls, then yields its core, then blocks; with more
+// team threads awake than cores (two callers of three threads each) it polls
+// less. Every path must still hold the barrier.
+TEST(Parallel, ABarrierHoldsEveryThreadUntilAllHaveComeWhenTheyPollYieldAndBlock) {
+  const char* before = getenv("OMP_WAIT_POLICY");
+  const std::string kept = before ? before : "";
+  unsetenv("OMP_WAIT_POLICY");
+  int stale_a = -1, stale_b = -1;
+  std::thread a([&] { stale_a = stale_reads_across_barriers(3, 2000); });
+  std::thread b([&] { stale_b = stale_reads_across_barriers(3, 2000); });
+  a.join();
+  b.join();
+  if (before) setenv("OMP_WAIT_POLICY", kept.c_str(), 1);
+  EXPECT_EQ(stale_a, 0);
+  EXPECT_EQ(stale_b, 0);
+}
+
 // A team of three threads then a region of two: the third sits it out, and a
 // later region of three has it back.
 TEST(Parallel, ASmallerRegionLeavesTheTeamsOtherThreadsOut) {
