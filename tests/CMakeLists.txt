@@ -17,6 +17,18 @@ endfunction()
 file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 snowpile_test_suite(unit_tests unit ${unit_sources})
 target_link_libraries(unit_tests PRIVATE snowpile_tables)
+# The thread team's tests again under ThreadSanitizer: it found a joining thread
+# running a past region's body, which no ordinary run had shown
+# (docs/performance.md, thirty-eighth round). The team alone, so it builds in seconds.
+add_executable(parallel_tsan_tests ${CMAKE_CURRENT_SOURCE_DIR}/unit/parallel_test.cpp
+               ${PROJECT_SOURCE_DIR}/server/dem/parallel.cpp)
+target_include_directories(parallel_tsan_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_options(parallel_tsan_tests PRIVATE -fsanitize=thread -O1 -g)
+target_link_options(parallel_tsan_tests PRIVATE -fsanitize=thread)
+target_link_libraries(parallel_tsan_tests PRIVATE GTest::gtest_main)
+add_test(NAME Parallel.UnderThreadSanitizer COMMAND parallel_tsan_tests)
+set_tests_properties(Parallel.UnderThreadSanitizer PROPERTIES LABELS unit TIMEOUT 120
+  ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE;TSAN_OPTIONS=halt_on_error=1:exitcode=66")
 file(GLOB validation_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*_test.cpp)
 list(FILTER validation_sources EXCLUDE REGEX "thesis_preset_test")
 snowpile_test_suite(validation_tests validation ${validation_sources})

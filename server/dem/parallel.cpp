@@ -112,8 +112,11 @@ void ThreadTeam::run_erased(int threads, Body body, const void* context) noexcep
   if (tls_region_team != nullptr) std::terminate();  // no nested regions
   while (static_cast<int>(workers_.size()) < threads - 1) {
     process_awake_team_threads.fetch_add(1, std::memory_order_relaxed);
+    // A thread joining a team that has run regions waits for the next one, not
+    // for the first (ThreadSanitizer found it running a past region's body).
     const int t = static_cast<int>(workers_.size()) + 1;
-    workers_.emplace_back([this, t] { work(t); });
+    const uint32_t last_region = generation_.load(std::memory_order_relaxed);
+    workers_.emplace_back([this, t, last_region] { work(t, last_region); });
   }
   // Written before the release and left alone until every worker has checked in
   // again, so no worker reads them while they change.
@@ -131,9 +134,9 @@ void ThreadTeam::run_erased(int threads, Body body, const void* context) noexcep
   process_awake_team_threads.fetch_sub(1, std::memory_order_relaxed);
 }
 
-void ThreadTeam::work(int t) noexcept {
+void ThreadTeam::work(int t, uint32_t last_region) noexcept {
   tls_region_team = this;
-  uint32_t seen = 0;
+  uint32_t seen = last_region;
   for (;;) {
     wait_while(generation_, seen);
     seen = generation_.load(std::memory_order_acquire);

@@ -41,7 +41,7 @@ class ThreadTeam {
   // noexcept: an exception out of a region ends the program, as out of an
   // OpenMP region (the other threads would still be running the body).
   void run_erased(int threads, Body body, const void* context) noexcept;
-  void work(int t) noexcept;
+  void work(int t, uint32_t last_region) noexcept;
   void release(std::atomic<uint32_t>& word, uint32_t value);
   void wait_while(const std::atomic<uint32_t>& word, uint32_t value);
 

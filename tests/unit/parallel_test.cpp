@@ -143,6 +143,22 @@ TEST(Parallel, ASmallerRegionLeavesTheTeamsOtherThreadsOut) {
   EXPECT_EQ(count(3), (std::vector<int>{1, 1, 1}));
 }
 
+// A team that has run regions and then grows (a job worker's two-thread pour,
+// then a three-thread one): its new thread joins at the next region and runs
+// each body once. Many fresh callers, as the fault depended on timing.
+TEST(Parallel, AThreadJoiningATeamThatHasRunRegionsRunsOnlyTheNextOnes) {
+  int wrong = 0;
+  for (int caller = 0; caller < 200; ++caller) {
+    std::thread([&] {
+      std::vector<std::atomic<int>> calls(3);
+      for (int k = 0; k < 10; ++k) parallel_team(2, [&](int t) { calls[t].fetch_add(1); });
+      parallel_team(3, [&](int t) { calls[t].fetch_add(1); });
+      if (calls[0].load() != 11 || calls[1].load() != 11 || calls[2].load() != 1) ++wrong;
+    }).join();
+  }
+  EXPECT_EQ(wrong, 0);
+}
+
 // Two callers at once, as the daemon's job workers run two pours: each has its
 // own team, and neither's barriers wait for the other's threads.
 TEST(Parallel, EachCallingThreadHasATeamOfItsOwn) {
