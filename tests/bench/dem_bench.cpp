@@ -388,15 +388,13 @@ double busy_work(int t) {
 }
 constexpr int kRegionsACaller = 2000;
 
-void BM_TwoTeamsAtOnce(benchmark::State& state) {
+// Two callers, each opening kRegionsACaller regions through `region(work)`.
+template <class Region>
+void two_callers_at_once(benchmark::State& state, const Region& region) {
   std::atomic<double> sink{0.0};
+  auto work = [&sink](int t) { sink.store(busy_work(t), std::memory_order_relaxed); };
   auto pour = [&] {
-    for (int k = 0; k < kRegionsACaller; ++k) {
-      parallel_team(2, [&](int t) {
-        sink.store(busy_work(t), std::memory_order_relaxed);
-        team_barrier();
-      });
-    }
+    for (int k = 0; k < kRegionsACaller; ++k) region(work);
   };
   for (auto _ : state) {
     std::thread a(pour), b(pour);
@@ -406,26 +404,25 @@ void BM_TwoTeamsAtOnce(benchmark::State& state) {
   state.counters["s_a_region"] = benchmark::Counter(kRegionsACaller, benchmark::Counter::kIsIterationInvariantRate |
                                                                            benchmark::Counter::kInvert);
 }
+
+void BM_TwoTeamsAtOnce(benchmark::State& state) {
+  two_callers_at_once(state, [](const auto& work) {
+    parallel_team(2, [&](int t) {
+      work(t);
+      team_barrier();
+    });
+  });
+}
 BENCHMARK(BM_TwoTeamsAtOnce)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
 void BM_TwoOpenMpTeamsAtOnce(benchmark::State& state) {
-  std::atomic<double> sink{0.0};
-  auto pour = [&] {
-    for (int k = 0; k < kRegionsACaller; ++k) {
+  two_callers_at_once(state, [](const auto& work) {
 #pragma omp parallel num_threads(2)
-      {
-        sink.store(busy_work(omp_get_thread_num()), std::memory_order_relaxed);
+    {
+      work(omp_get_thread_num());
 #pragma omp barrier
-      }
     }
-  };
-  for (auto _ : state) {
-    std::thread a(pour), b(pour);
-    a.join();
-    b.join();
-  }
-  state.counters["s_a_region"] = benchmark::Counter(kRegionsACaller, benchmark::Counter::kIsIterationInvariantRate |
-                                                                           benchmark::Counter::kInvert);
+  });
 }
 BENCHMARK(BM_TwoOpenMpTeamsAtOnce)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
