@@ -868,7 +868,7 @@ void Simulation::compute_forces(bool closing_kick) {
         }
       }
       health += health_sum.sum();
-    team_barrier();
+      team_barrier();
     };
     if (lanes_apply_) {
       const LaneArrays lanes(bodies_, spheres_, lane_inv_mass_, lane_inv_inertia_);
@@ -878,7 +878,7 @@ void Simulation::compute_forces(bool closing_kick) {
                                bodies.begin, bodies.end);
         if (closing_kick) kick_lanes(lanes, bodies.begin, bodies.end, dt);
       }
-    team_barrier();
+      team_barrier();
     } else if (threads == 1) {
       reduce.template operator()<1>();
     } else if (threads == 2) {

@@ -48,8 +48,9 @@ struct SimulationConfig {
   /// lines it takes from the first cost more than it saves. Two threads began to
   /// pay at about 1,100 in one of this machine's spells and 2,000-2,300 in its
   /// slower one, in the `quick` pour and the small pile (docs/performance.md,
-  /// thirty-seventh round). 0: the run's threads at any size (tests of the team
-  /// on small scenes).
+  /// thirty-seventh round); snowpile's own team, whose regions cost a fifth to a
+  /// sixteenth of libgomp's, left it there (thirty-eighth). 0: the run's threads at
+  /// any size (tests of the team on small scenes).
   size_t parallel_work_min = 2048;
   /// Every this many neighbor-list builds (and at the first), the bodies are
   /// renumbered by neighbor-search cell, row by row, so that neighbours sit

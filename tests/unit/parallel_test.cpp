@@ -145,7 +145,9 @@ TEST(Parallel, ASmallerRegionLeavesTheTeamsOtherThreadsOut) {
 
 // A team that has run regions and then grows (a job worker's two-thread pour,
 // then a three-thread one): its new thread joins at the next region and runs
-// each body once. Many fresh callers, as the fault depended on timing.
+// each body once. The fault this guards against needs the new thread to start
+// within a few instructions of its team's next region: ordinary runs pass with
+// it, and Parallel.UnderThreadSanitizer, which runs this file, is what fails.
 TEST(Parallel, AThreadJoiningATeamThatHasRunRegionsRunsOnlyTheNextOnes) {
   int wrong = 0;
   for (int caller = 0; caller < 200; ++caller) {

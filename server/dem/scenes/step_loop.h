@@ -37,8 +37,6 @@ class StepLoop {
     const auto now = Clock::now();
     loop_s_ += std::chrono::duration<double>(now - step_mark_).count();
     step_mark_ = now;
-    loop_output_s_ += pending_output_s_;
-    pending_output_s_ = 0.0;
     if ((++count_ & 255u) != 0) return;
     if (control_.cancel && control_.cancel->load(std::memory_order_relaxed)) throw Cancelled();
     if (!control_.observer) return;
@@ -65,24 +63,27 @@ class StepLoop {
   double wall_time_s() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
 
   /// Runs `write` (a frame, a checkpoint, the final particles) and charges its
-  /// time to output_s, not to the step whose window it fell in.
+  /// time to output_s: the window it falls in starts that much later, so the
+  /// scene is not charged with it.
   template <class Write>
   void output(Write&& write) {
     const auto begin = Clock::now();
     write();
-    pending_output_s_ += std::chrono::duration<double>(Clock::now() - begin).count();
+    const auto took = Clock::now() - begin;
+    output_s_ += std::chrono::duration<double>(took).count();
+    step_mark_ += took;
   }
 
   /// This process's wall time by section. The scene's share is what the windows
-  /// between after_step calls held besides the steps and the output in them.
+  /// between after_step calls held besides the steps.
   TimeBreakdown time_breakdown() const {
     const StepTimes& step = sim_.step_times();
     TimeBreakdown t;
     t.drift_s = step.drift_s;
     t.neighbor_s = step.neighbor_s;
     t.force_s = step.force_s;
-    t.output_s = loop_output_s_ + pending_output_s_;
-    t.scene_s = std::max(0.0, loop_s_ - step.total_s() - loop_output_s_);
+    t.output_s = output_s_;
+    t.scene_s = std::max(0.0, loop_s_ - step.total_s());
     t.wall_s = wall_time_s();
     t.other_s = std::max(0.0, t.wall_s - step.total_s() - t.scene_s - t.output_s);
     return t;
@@ -97,9 +98,8 @@ class StepLoop {
   Clock::time_point rate_start_;  // steps_per_s counts the steps since then
   uint64_t rate_start_steps_;
   Clock::time_point step_mark_;  // the last after_step call (or the start)
-  double loop_s_ = 0.0;             // the windows between after_step calls
-  double loop_output_s_ = 0.0;      // output inside those windows
-  double pending_output_s_ = 0.0;   // output since the last call
+  double loop_s_ = 0.0;    // the windows between after_step calls, output left out
+  double output_s_ = 0.0;
   unsigned count_ = 0;
 };
 
