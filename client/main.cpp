@@ -89,10 +89,11 @@ void print_message(const pb::Message& msg, const std::string& indent) {
 }
 
 // LAMMPS's "timing breakdown" at the end of a run: each section's seconds and
-// share of this process's wall time, the step's parts first.
+// share of this process's wall time, the step's parts first; the contact loop
+// indented under force, of which it is a part (older results have none).
 void print_time_breakdown(const snowpile::v1::TimeBreakdown& t) {
   if (t.wall_s() <= 0.0) return;
-  const std::vector<std::pair<const char*, double>> rows = {
+  std::vector<std::pair<const char*, double>> rows = {
       {"force      contact laws, body forces, closing half kick", t.force_s()},
       {"neighbor   list rebuilds, cell sorts", t.neighbor_s()},
       {"drift      first half kick, drift, reach test", t.drift_s()},
@@ -100,6 +101,7 @@ void print_time_breakdown(const snowpile::v1::TimeBreakdown& t) {
       {"output     particle files, checkpoints", t.output_s()},
       {"other      setup, resuming, measuring", t.other_s()},
   };
+  if (t.contacts_s() > 0.0) rows.insert(rows.begin() + 1, {"  contacts   of force: the contact loop, threads' wait", t.contacts_s()});
   std::printf("\nwhere this process's %.3g s of wall time went\n", t.wall_s());
   for (const auto& [what, seconds] : rows) {
     std::printf("  %-56s %10.3f s %6.1f%%\n", what, seconds, 100.0 * seconds / t.wall_s());

@@ -26,6 +26,7 @@ struct TimeBreakdown {
   double drift_s = 0.0;
   double neighbor_s = 0.0;
   double force_s = 0.0;
+  double contacts_s = 0.0;  // of force_s: the contact loop (StepTimes::contacts_s)
   double scene_s = 0.0;   // insertion, freezing, removal, the pile's checks, progress reports
   double output_s = 0.0;  // particle files and checkpoints
   double other_s = 0.0;   // wall_s less the sections above

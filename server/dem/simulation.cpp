@@ -692,6 +692,8 @@ void Simulation::compute_forces(bool closing_kick) {
   }
   const size_t* const body_bounds = body_ranges(threads);
 
+  // The contact loop's share of the force section: two clock reads a pass.
+  const auto contacts_start = std::chrono::steady_clock::now();
   parallel_team(threads, [&](int tid) {
     double max_ratio = 0.0, max_overlap = 0.0;
     uint32_t active = 0, flagged = 0;
@@ -852,6 +854,10 @@ void Simulation::compute_forces(bool closing_kick) {
     thread_pass_[tid].force = force.data();
     thread_pass_[tid].torque = torque.data();
     team_barrier();
+    if (tid == 0) {
+      step_times_.contacts_s +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - contacts_start).count();
+    }
 
     // Reduce the per-thread buffers, then add body forces; with closing_kick,
     // kick each body as soon as its force is whole (Simulation::step).

@@ -110,6 +110,9 @@ struct StepTimes {
   double drift_s = 0.0;     // first half kick, drift, member spheres, reach test
   double neighbor_s = 0.0;  // grains listed on their own, list rebuilds, cell sorts
   double force_s = 0.0;     // contact laws, body forces, closing half kick, waking, energy check
+  // Of force_s: the loop over the listed pairs and the walls, up to the barrier
+  // where the last thread has finished it (LAMMPS's "Pair", its wait included).
+  double contacts_s = 0.0;
   double total_s() const { return drift_s + neighbor_s + force_s; }
 };
 

@@ -61,6 +61,7 @@ void fill_stats(v1::RunStats& out, const dem::SimulationStats& s, double wall_ti
   out.set_core_version(SNOWPILE_CORE_VERSION);
   auto* t = out.mutable_time_breakdown();
   t->set_force_s(times.force_s);
+  t->set_contacts_s(times.contacts_s);
   t->set_neighbor_s(times.neighbor_s);
   t->set_drift_s(times.drift_s);
   t->set_scene_s(times.scene_s);

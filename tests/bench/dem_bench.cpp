@@ -110,9 +110,18 @@ void BM_SettledBed(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(1));
   Simulation sim = settled_bed(count, threads, state.range(2) != 0, static_cast<uint32_t>(state.range(3)));
   const uint64_t steps0 = sim.stats().particle_steps;
+  const StepTimes times0 = sim.step_times();
   for (auto _ : state) sim.step();
   const double particle_steps = static_cast<double>(sim.stats().particle_steps - steps0);
   state.counters["particle_steps_per_s"] = per_second(particle_steps);
+  // Where a particle-step's time goes (StepTimes), in ns: the contact loop, the
+  // rest of the force pass (the reduction and the closing kick), the drift.
+  const StepTimes& times = sim.step_times();
+  const double ns_each = 1e9 / particle_steps;
+  state.counters["contacts_ns"] = (times.contacts_s - times0.contacts_s) * ns_each;
+  state.counters["reduce_kick_ns"] =
+      ((times.force_s - times0.force_s) - (times.contacts_s - times0.contacts_s)) * ns_each;
+  state.counters["drift_ns"] = (times.drift_s - times0.drift_s) * ns_each;
   // The coordination number: a wall contact counts once, for its grain.
   state.counters["contacts_per_particle"] = sim.mean_coordination();
   // The beds differ in contacts a particle (a small bed has more of its grains on

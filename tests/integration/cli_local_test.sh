@@ -59,12 +59,12 @@ check "run repose without a preset: exit 2, naming --preset and the two piles" b
 # The timing breakdown that ends a run, as LAMMPS's: in --json for scripts (zero
 # sections are left out, as proto3 JSON leaves out zeros), and as a table.
 "$cli" run impact --json > "$tmp/impact.json"
-check "run --json: stats.time_breakdown's sections add up to its wall_s" python3 -c "
+check "run --json: stats.time_breakdown's sections add up to its wall_s, the contact loop inside force" python3 -c "
 import json, sys
 t = json.load(open(sys.argv[1]))['stats']['time_breakdown']
 sections = sum(t.get(k, 0.0) for k in ('force_s', 'neighbor_s', 'drift_s', 'scene_s', 'output_s', 'other_s'))
-sys.exit(0 if t['force_s'] > 0 and all(v >= 0 for v in t.values()) and abs(sections - t['wall_s']) <= 1e-9 * t['wall_s'] else 1)" "$tmp/impact.json"
+sys.exit(0 if t['force_s'] > 0 and 0 < t.get('contacts_s', 0.0) < t['force_s'] and all(v >= 0 for v in t.values()) and abs(sections - t['wall_s']) <= 1e-9 * t['wall_s'] else 1)" "$tmp/impact.json"
 "$cli" run impact --quiet > "$tmp/impact.txt"
-check "run: the table names each section with its share" bash -c \
-  "grep -q \"^where this process's .* s of wall time went\" '$tmp/impact.txt' && grep -qE '^  force .* s +[0-9.]+%' '$tmp/impact.txt'"
+check "run: the table names each section with its share, the contact loop indented under force" bash -c \
+  "grep -q \"^where this process's .* s of wall time went\" '$tmp/impact.txt' && grep -qE '^  force .* s +[0-9.]+%' '$tmp/impact.txt' && grep -A1 -E '^  force ' '$tmp/impact.txt' | grep -qE '^    contacts .* s +[0-9.]+%'"
 [[ $failures -eq 0 ]] || { echo "$failures check(s) failed"; exit 1; }

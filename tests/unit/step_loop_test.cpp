@@ -43,6 +43,9 @@ TEST(StepLoop, StepsLandInTheStepsSectionsAndTheWaitsBetweenThemInTheScenes) {
   }
   const TimeBreakdown t = loop.time_breakdown();
   EXPECT_GT(t.force_s, 0.0);
+  // The contact loop is a part of the force section, not beside it.
+  EXPECT_GT(t.contacts_s, 0.0);
+  EXPECT_LT(t.contacts_s, t.force_s);
   EXPECT_GT(t.neighbor_s, 0.0);  // the first step builds the list
   EXPECT_GT(t.drift_s, 0.0);
   EXPECT_GE(t.scene_s, kPauseS);

@@ -153,12 +153,16 @@ test('the job page shows the profile chart and the angle', async () => {
   await page.waitForSelector('#side-view .particles circle');
   assert.ok(await page.locator('#side-view .particles circle').count() > 0);
   assert.ok(await page.locator('#history-chart .history path').count() === 1, 'pile mass history drawn');
-  // Where its wall time went: a row a section, the contact laws' share as the
-  // stored result gives it.
+  // Where its wall time went: a row a section and one for the contact loop, a
+  // part of force shown under it, the shares as the stored result gives them.
   const times = job.result.stats.time_breakdown;
-  assert.equal(await page.locator('#time-table tr').count(), 6);
+  assert.equal(await page.locator('#time-table tr').count(), 7);
   const forceShare = await page.textContent('#time-table tr[data-section="force"] .share');
   assert.equal(forceShare, `${((100 * times.force_s) / times.wall_s).toFixed(1)}%`);
+  const contactRow = page.locator('#time-table tr[data-section="force"] + tr');
+  assert.equal(await contactRow.getAttribute('data-section'), 'contacts');
+  assert.equal(await contactRow.getAttribute('class'), 'part');
+  assert.equal(await contactRow.locator('.share').textContent(), `${((100 * times.contacts_s) / times.wall_s).toFixed(1)}%`);
   await shot('job-page');
 });
 

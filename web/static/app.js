@@ -124,8 +124,10 @@ function keyValueTable(rows, id) {
 
 // Where the run's wall time went (RunStats.time_breakdown), as LAMMPS ends a run:
 // each section's seconds and its share of the process's wall time, as a bar.
+// The contact loop is a part of force, shown under it (older results have none).
 const TIME_SECTIONS = [
   ['force_s', 'force', 'contact laws, body forces, closing half kick'],
+  ['contacts_s', 'contacts', 'of force: the contact loop, threads\' wait', { part: true }],
   ['neighbor_s', 'neighbor', 'list rebuilds, cell sorts'],
   ['drift_s', 'drift', 'first half kick, drift, reach test'],
   ['scene_s', 'scene', 'insertion, freezing, removal, pile checks'],
@@ -134,12 +136,13 @@ const TIME_SECTIONS = [
 ];
 function timeTable(breakdown) {
   const wall = breakdown.wall_s;
-  return h('table', { id: 'time-table' }, h('tbody', {}, ...TIME_SECTIONS.map(([key, name, what]) => {
+  const shown = TIME_SECTIONS.filter(([key, , , kind]) => !kind?.part || breakdown[key] > 0);
+  return h('table', { id: 'time-table' }, h('tbody', {}, ...shown.map(([key, name, what, kind]) => {
     const seconds = breakdown[key] || 0;  // proto3 JSON leaves zeros out
     const share = (100 * seconds) / wall;
     const fill = h('div', { class: 'fill' });
     fill.style.width = `${share.toFixed(1)}%`;  // through the CSSOM: the CSP refuses style attributes
-    return h('tr', { 'data-section': name }, h('td', {}, name), h('td', { class: 'muted' }, what),
+    return h('tr', { 'data-section': name, ...(kind?.part ? { class: 'part' } : {}) }, h('td', {}, name), h('td', { class: 'muted' }, what),
       h('td', { class: 'num' }, `${fmt(seconds, 3)} s`), h('td', {}, h('div', { class: 'bar' }, fill)),
       h('td', { class: 'num share' }, `${share.toFixed(1)}%`));
   })));

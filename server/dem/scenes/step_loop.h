@@ -82,6 +82,7 @@ class StepLoop {
     t.drift_s = step.drift_s;
     t.neighbor_s = step.neighbor_s;
     t.force_s = step.force_s;
+    t.contacts_s = step.contacts_s;
     t.output_s = output_s_;
     t.scene_s = std::max(0.0, loop_s_ - step.total_s());
     t.wall_s = wall_time_s();
