@@ -387,19 +387,38 @@ double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* v
 #pragma omp simd
   for (size_t k = lane_begin; k < lane_end; ++k) force[k] += lane_weight[k];
   if (config.drag_enabled) {
-    // Drag::force body by body, its 3-vectors as flat doubles so that the loop
-    // vectorises over bodies: the same operations in the same order.
+    // Drag::force body by body, its 3-vectors as flat doubles so that the loops
+    // vectorise over bodies: the same operations in the same order. The power,
+    // a chain of about forty dependent operations, has a loop of its own over a
+    // chunk's Re^2: inside the loop that also gathers the velocities and adds
+    // the forces, fewer bodies' chains overlapped (the drag 22% cheaper on
+    // falling grains, `quick` 4% faster on one thread: docs/performance.md,
+    // thirty-ninth round).
     const Drag drag(config.drag);
     const Vec3 air = drag.air_velocity_m_s();
     const double* const vel = vel_seen->data();
     const double* const radius = bodies.volume_radius.data();
+    constexpr size_t kChunk = 256;
+    alignas(32) double re2[kChunk], re_power[kChunk];
+    for (size_t first = begin; first < end; first += kChunk) {
+      const size_t count = std::min(kChunk, end - first);
 #pragma omp simd
-    for (size_t b = begin; b < end; ++b) {
-      const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
-      const double factor = drag.factor_n_s_m((ux * ux + uy * uy) + uz * uz, radius[b]);
-      force[3 * b] += factor * ux;
-      force[3 * b + 1] += factor * uy;
-      force[3 * b + 2] += factor * uz;
+      for (size_t i = 0; i < count; ++i) {
+        const size_t b = first + i;
+        const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
+        re2[i] = drag.reynolds2((ux * ux + uy * uy) + uz * uz, radius[b]);
+      }
+#pragma omp simd
+      for (size_t i = 0; i < count; ++i) re_power[i] = Drag::power(re2[i]);
+#pragma omp simd
+      for (size_t i = 0; i < count; ++i) {
+        const size_t b = first + i;
+        const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
+        const double factor = drag.factor_n_s_m((ux * ux + uy * uy) + uz * uz, radius[b], re2[i], re_power[i]);
+        force[3 * b] += factor * ux;
+        force[3 * b + 1] += factor * uy;
+        force[3 * b + 2] += factor * uz;
+      }
     }
   }
   double health = 0.0;

@@ -200,6 +200,7 @@ void BM_FallingGrains(benchmark::State& state) {
   SimulationConfig c;
   c.threads = 1;
   c.lane_passes = state.range(1) != 0;
+  c.drag_enabled = state.range(2) != 0;
   Simulation sim = ice_scene(c);
   const int side = static_cast<int>(std::ceil(std::cbrt(static_cast<double>(count))));
   for (size_t k = 0; k < count; ++k) {
@@ -211,9 +212,12 @@ void BM_FallingGrains(benchmark::State& state) {
   state.counters["particle_steps_per_s"] = per_second(static_cast<double>(state.iterations() * count));
 }
 BENCHMARK(BM_FallingGrains)
-    ->ArgNames({"particles", "lanes"})
-    ->Args({10000, 0})
-    ->Args({10000, 1})
+    ->ArgNames({"particles", "lanes", "drag"})
+    ->Args({10000, 0, 0})
+    ->Args({10000, 1, 0})
+    ->Args({10000, 1, 1})
+    ->Args({1000, 1, 0})
+    ->Args({1000, 1, 1})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0);
 

@@ -40,20 +40,32 @@ class Drag {
 
   /// The force is this factor times u = v_air - v, for |u|^2 = u2.
   [[gnu::always_inline]] double factor_n_s_m(double u2, double radius_m) const {
-    const double re_per_speed = reynolds_per_speed_radius_ * radius_m;
-    const double re2 = re_per_speed * re_per_speed * u2;
+    const double re2 = reynolds2(u2, radius_m);
     // Only past Stokes' limit: a call body by body (Drag::force) skips the
-    // power for a grain at rest; a vectorised loop computes it in every lane and
-    // selects it away.
-    const double correction = re2 > kStokesReynolds * kStokesReynolds
-                                  ? 1.0 + 0.15 * plain_exp(0.5 * 0.687 * plain_log(re2))
-                                  : 1.0;
+    // power for a grain at rest.
+    return factor_n_s_m(u2, radius_m, re2, past_stokes(re2) ? power(re2) : 0.0);
+  }
+
+  /// factor_n_s_m in three parts, for a loop over bodies that computes the power
+  /// in a loop of its own (Simulation's reduce_lanes): Re^2 for |u|^2 = u2,
+  /// Re^0.687 from it, and the factor from both. The power is a long chain of
+  /// dependent operations; alone in its loop, more bodies' chains overlap.
+  [[gnu::always_inline]] double reynolds2(double u2, double radius_m) const {
+    const double re_per_speed = reynolds_per_speed_radius_ * radius_m;
+    return re_per_speed * re_per_speed * u2;
+  }
+  [[gnu::always_inline]] static double power(double re2) { return plain_exp(0.5 * 0.687 * plain_log(re2)); }
+  /// `re_power` = power(re2), read only past Stokes' limit.
+  [[gnu::always_inline]] double factor_n_s_m(double u2, double radius_m, double re2, double re_power) const {
+    const double correction = past_stokes(re2) ? 1.0 + 0.15 * re_power : 1.0;
     const double stokes = stokes_per_radius_ * radius_m * correction;
     const double newton = newton_per_radius2_ * radius_m * radius_m * std::sqrt(u2);
     return re2 >= kNewtonReynolds * kNewtonReynolds ? newton : stokes;
   }
 
   const Vec3& air_velocity_m_s() const { return air_velocity_m_s_; }
+
+  static bool past_stokes(double re2) { return re2 > kStokesReynolds * kStokesReynolds; }
 
   /// Re = rho_air |v_air - v| 2R / mu_air.
   static double reynolds(const DragParams& p, double speed_m_s, double radius_m) {
