@@ -101,7 +101,9 @@ void print_time_breakdown(const snowpile::v1::TimeBreakdown& t) {
       {"output     particle files, checkpoints", t.output_s()},
       {"other      setup, resuming, measuring", t.other_s()},
   };
-  if (t.contacts_s() > 0.0) rows.insert(rows.begin() + 1, {"  contacts   of force: the contact loop, threads' wait", t.contacts_s()});
+  if (t.contacts_s() > 0.0) {
+    rows.insert(rows.begin() + 1, {"  contacts   of force: the contact loop, threads' wait", t.contacts_s()});
+  }
   std::printf("\nwhere this process's %.3g s of wall time went\n", t.wall_s());
   for (const auto& [what, seconds] : rows) {
     std::printf("  %-56s %10.3f s %6.1f%%\n", what, seconds, 100.0 * seconds / t.wall_s());
