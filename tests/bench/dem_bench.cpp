@@ -194,7 +194,8 @@ BENCHMARK(BM_FrozenBed)->ArgNames({"particles"})->Arg(10000)->Unit(benchmark::kM
 // the rows and the rebuilds are the work): `count` spheres 3 r apart on a cubic
 // lattice, falling at 0.5 m/s. `lanes`: SimulationConfig::lane_passes, the
 // per-body passes over flat lanes (1) or body by body (0), the same bits
-// (docs/performance.md, sixteenth round).
+// (docs/performance.md, sixteenth round). `drag`: air drag on (1), as in the
+// presets, whose cost a falling grain's step then mostly is (thirty-ninth round).
 void BM_FallingGrains(benchmark::State& state) {
   const auto count = static_cast<size_t>(state.range(0));
   SimulationConfig c;
