@@ -2,10 +2,9 @@
 /// The team of threads that every parallel pass of a step runs on. It stays
 /// between regions, its threads polling for the next one and then blocking, as
 /// libgomp's do; a region costs two cache-line handoffs where libgomp's fork and
-/// join took 3-4 µs a region on the 2-core machine (BM_TeamRegionAndBarrier,
-/// BM_OpenMpForkAndBarrier),
-/// more than the drift that a region of `quick` held (docs/performance.md,
-/// thirty-eighth round). On one thread a region is a plain call: no team, and a
+/// join took 3-4 µs a region on the 2-core machine, more than the drift that a
+/// region of `quick` held (BM_TeamRegionAndBarrier, BM_OpenMpForkAndBarrier;
+/// docs/performance.md, thirty-eighth round). On one thread a region is a plain call: no team, and a
 /// barrier inside it returns at once, as an orphaned `omp barrier` does.
 #include <atomic>
 #include <cstddef>

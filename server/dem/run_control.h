@@ -19,20 +19,6 @@ struct Progress {
   double fraction = 0.0;  // 0..1, the scene's best estimate
 };
 
-/// Where a run's wall time went, this process's share, as LAMMPS's timing
-/// breakdown ends a run: the step's parts (StepTimes), the scene's own work
-/// between steps, writing files, and the rest (setup, resuming, measuring).
-struct TimeBreakdown {
-  double drift_s = 0.0;
-  double neighbor_s = 0.0;
-  double force_s = 0.0;
-  double contacts_s = 0.0;  // of force_s: the contact loop (StepTimes::contacts_s)
-  double scene_s = 0.0;   // insertion, freezing, removal, the pile's checks, progress reports
-  double output_s = 0.0;  // particle files and checkpoints
-  double other_s = 0.0;   // wall_s less the sections above
-  double wall_s = 0.0;    // this process's wall time
-};
-
 class ProgressObserver {
  public:
   virtual ~ProgressObserver() = default;

@@ -116,6 +116,17 @@ struct StepTimes {
   double total_s() const { return drift_s + neighbor_s + force_s; }
 };
 
+/// Where a run's wall time went, this process's share, as LAMMPS's timing
+/// breakdown ends a run: the steps' parts, the scene's own work between steps,
+/// writing files, and the rest (setup, resuming, measuring); StepLoop fills it.
+struct TimeBreakdown {
+  StepTimes step;
+  double scene_s = 0.0;   // insertion, freezing, removal, the pile's checks, progress reports
+  double output_s = 0.0;  // particle files and checkpoints
+  double other_s = 0.0;   // wall_s less the sections above
+  double wall_s = 0.0;    // this process's wall time
+};
+
 class Simulation {
  public:
   Simulation(SimulationConfig config, InteractionTable interactions);

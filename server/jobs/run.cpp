@@ -60,10 +60,10 @@ void fill_stats(v1::RunStats& out, const dem::SimulationStats& s, double wall_ti
   out.set_threads(threads);
   out.set_core_version(SNOWPILE_CORE_VERSION);
   auto* t = out.mutable_time_breakdown();
-  t->set_force_s(times.force_s);
-  t->set_contacts_s(times.contacts_s);
-  t->set_neighbor_s(times.neighbor_s);
-  t->set_drift_s(times.drift_s);
+  t->set_force_s(times.step.force_s);
+  t->set_contacts_s(times.step.contacts_s);
+  t->set_neighbor_s(times.step.neighbor_s);
+  t->set_drift_s(times.step.drift_s);
   t->set_scene_s(times.scene_s);
   t->set_output_s(times.output_s);
   t->set_other_s(times.other_s);

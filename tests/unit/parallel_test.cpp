@@ -11,6 +11,7 @@
 #include <atomic>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "server/dem/parallel.h"
@@ -36,6 +37,37 @@ int stale_reads_across_barriers(int threads, int regions) {
     });
   }
   return stale.load();
+}
+
+// stale_reads_across_barriers from two calling threads at once, as the daemon's
+// job workers pour side by side: each caller's count.
+std::pair<int, int> stale_reads_from_two_callers(int threads, int regions) {
+  int stale_a = -1, stale_b = -1;
+  std::thread a([&] { stale_a = stale_reads_across_barriers(threads, regions); });
+  std::thread b([&] { stale_b = stale_reads_across_barriers(threads, regions); });
+  a.join();
+  b.join();
+  return {stale_a, stale_b};
+}
+
+// Runs `run` with OMP_WAIT_POLICY set to `policy` (unset when null), then puts
+// the variable back as it was. A team reads the policy when it is made, so `run`
+// must open its regions from threads of its own.
+template <class Run>
+void with_wait_policy(const char* policy, const Run& run) {
+  const char* before = getenv("OMP_WAIT_POLICY");
+  const std::string kept = before ? before : "";
+  if (policy) {
+    setenv("OMP_WAIT_POLICY", policy, 1);
+  } else {
+    unsetenv("OMP_WAIT_POLICY");
+  }
+  run();
+  if (before) {
+    setenv("OMP_WAIT_POLICY", kept.c_str(), 1);
+  } else {
+    unsetenv("OMP_WAIT_POLICY");
+  }
 }
 
 }  // namespace
@@ -100,13 +132,8 @@ TEST(Parallel, ABarrierHoldsEveryThreadUntilAllHaveComeWhenTheyBlock) {
 // A team made under ACTIVE polls instead (on its own calling thread: the
 // policy is read when a thread's team is made).
 TEST(Parallel, ABarrierHoldsEveryThreadUntilAllHaveComeWhenTheyPoll) {
-  const char* before = getenv("OMP_WAIT_POLICY");
-  const std::string kept = before ? before : "";
-  setenv("OMP_WAIT_POLICY", "ACTIVE", 1);
   int stale = -1;
-  std::thread caller([&] { stale = stale_reads_across_barriers(2, 20000); });
-  caller.join();
-  if (before) setenv("OMP_WAIT_POLICY", kept.c_str(), 1); else unsetenv("OMP_WAIT_POLICY");
+  with_wait_policy("ACTIVE", [&] { std::thread([&] { stale = stale_reads_across_barriers(2, 20000); }).join(); });
   EXPECT_EQ(stale, 0);
 }
 
@@ -114,17 +141,10 @@ TEST(Parallel, ABarrierHoldsEveryThreadUntilAllHaveComeWhenTheyPoll) {
 // team threads awake than cores (two callers of three threads each) it polls
 // less. Every path must still hold the barrier.
 TEST(Parallel, ABarrierHoldsEveryThreadUntilAllHaveComeWhenTheyPollYieldAndBlock) {
-  const char* before = getenv("OMP_WAIT_POLICY");
-  const std::string kept = before ? before : "";
-  unsetenv("OMP_WAIT_POLICY");
-  int stale_a = -1, stale_b = -1;
-  std::thread a([&] { stale_a = stale_reads_across_barriers(3, 2000); });
-  std::thread b([&] { stale_b = stale_reads_across_barriers(3, 2000); });
-  a.join();
-  b.join();
-  if (before) setenv("OMP_WAIT_POLICY", kept.c_str(), 1);
-  EXPECT_EQ(stale_a, 0);
-  EXPECT_EQ(stale_b, 0);
+  std::pair<int, int> stale{-1, -1};
+  with_wait_policy(nullptr, [&] { stale = stale_reads_from_two_callers(3, 2000); });
+  EXPECT_EQ(stale.first, 0);
+  EXPECT_EQ(stale.second, 0);
 }
 
 // A team of three threads then a region of two: the third sits it out, and a
@@ -164,11 +184,7 @@ TEST(Parallel, AThreadJoiningATeamThatHasRunRegionsRunsOnlyTheNextOnes) {
 // Two callers at once, as the daemon's job workers run two pours: each has its
 // own team, and neither's barriers wait for the other's threads.
 TEST(Parallel, EachCallingThreadHasATeamOfItsOwn) {
-  int stale_a = -1, stale_b = -1;
-  std::thread a([&] { stale_a = stale_reads_across_barriers(2, 1000); });
-  std::thread b([&] { stale_b = stale_reads_across_barriers(2, 1000); });
-  a.join();
-  b.join();
+  const auto [stale_a, stale_b] = stale_reads_from_two_callers(2, 1000);
   EXPECT_EQ(stale_a, 0);
   EXPECT_EQ(stale_b, 0);
 }

@@ -25,7 +25,7 @@ Simulation touching_pair() {
 }
 
 double sections_s(const TimeBreakdown& t) {
-  return t.force_s + t.neighbor_s + t.drift_s + t.scene_s + t.output_s + t.other_s;
+  return t.step.force_s + t.step.neighbor_s + t.step.drift_s + t.scene_s + t.output_s + t.other_s;
 }
 
 constexpr auto kPause = std::chrono::milliseconds(100);
@@ -42,14 +42,14 @@ TEST(StepLoop, StepsLandInTheStepsSectionsAndTheWaitsBetweenThemInTheScenes) {
     loop.after_step(0.0);
   }
   const TimeBreakdown t = loop.time_breakdown();
-  EXPECT_GT(t.force_s, 0.0);
+  EXPECT_GT(t.step.force_s, 0.0);
   // The contact loop is a part of the force section, not beside it.
-  EXPECT_GT(t.contacts_s, 0.0);
-  EXPECT_LT(t.contacts_s, t.force_s);
-  EXPECT_GT(t.neighbor_s, 0.0);  // the first step builds the list
-  EXPECT_GT(t.drift_s, 0.0);
+  EXPECT_GT(t.step.contacts_s, 0.0);
+  EXPECT_LT(t.step.contacts_s, t.step.force_s);
+  EXPECT_GT(t.step.neighbor_s, 0.0);  // the first step builds the list
+  EXPECT_GT(t.step.drift_s, 0.0);
   EXPECT_GE(t.scene_s, kPauseS);
-  EXPECT_LT(t.force_s + t.neighbor_s + t.drift_s, kPauseS);
+  EXPECT_LT(t.step.force_s + t.step.neighbor_s + t.step.drift_s, kPauseS);
   EXPECT_EQ(t.output_s, 0.0);
   EXPECT_NEAR(sections_s(t), t.wall_s, 1e-9 * t.wall_s);
 }

@@ -205,11 +205,11 @@ async function jobPage(id) {
     }
     if (job.result) {
       const kind = repose || job.result.impact || job.result.pulloff || {};
+      const times = job.result.stats?.time_breakdown;
       cards.push(h('div', { class: 'card' }, h('h2', {}, 'Metrics'), keyValueTable(scalars(kind), 'metrics-table'),
         h('h2', {}, 'Run'), keyValueTable(scalars(job.result.stats), 'stats-table'),
-        ...(job.result.stats?.time_breakdown?.wall_s > 0
-          ? [h('h2', {}, `Where this process's ${fmt(job.result.stats.time_breakdown.wall_s, 3)} s of wall time went`),
-              timeTable(job.result.stats.time_breakdown)]
+        ...(times?.wall_s > 0
+          ? [h('h2', {}, `Where this process's ${fmt(times.wall_s, 3)} s of wall time went`), timeTable(times)]
           : [])));
     }
     cards.push(h('div', { class: 'card' }, h('h2', {}, 'Parameters (canonical spec)'),

@@ -168,36 +168,37 @@ void VerletList::rebuild(const Spheres& spheres, const std::vector<uint8_t>& fix
         found.emplace_back(std::min(i, j), std::max(i, j));
       }
     };
-    // Rows of cells handed out four at a time as threads come for them: the
-    // rows under a pile hold far more pairs than those above it.
+    // Cell (cx, cy, cz)'s spheres against their later neighbours in it and the
+    // five runs ahead, [first, last) each.
+    auto search_cell = [&](int cx, int cy, int cz) __attribute__((always_inline)) {
+      const size_t c = (static_cast<size_t>(cz) * ny + cy) * nx + cx;
+      const uint32_t own_end = cell_start_[c + 1];
+      if (cell_start_[c] == own_end) return;
+      uint32_t runs[5][2];
+      int run_count = 0;
+      if (cx + 1 < nx) {
+        runs[run_count][0] = cell_start_[c + 1];
+        runs[run_count++][1] = cell_start_[c + 2];
+      }
+      const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
+      for (const auto& o : kAheadRows) {
+        const int y = cy + o[0], z = cz + o[1];
+        if (y < 0 || y >= ny || z >= nz) continue;
+        const size_t row_start = (static_cast<size_t>(z) * ny + y) * nx;
+        runs[run_count][0] = cell_start_[row_start + x_lo];
+        runs[run_count++][1] = cell_start_[row_start + x_hi + 1];
+      }
+      for (uint32_t si = cell_start_[c]; si < own_end; ++si) {
+        search(si, si + 1, own_end);
+        for (int run = 0; run < run_count; ++run) search(si, runs[run][0], runs[run][1]);
+      }
+    };
+    // kRowsATake rows (y, z) of cells a take, from a counter all threads share.
     for (int first = next_row.fetch_add(kRowsATake, std::memory_order_relaxed); first < nz * ny;
          first = next_row.fetch_add(kRowsATake, std::memory_order_relaxed)) {
       for (int row = first; row < std::min(first + kRowsATake, nz * ny); ++row) {
         const int cz = row / ny, cy = row % ny;
-        for (int cx = 0; cx < nx; ++cx) {
-          const size_t c = (static_cast<size_t>(cz) * ny + cy) * nx + cx;
-          const uint32_t own_end = cell_start_[c + 1];
-          if (cell_start_[c] == own_end) continue;
-          // The five runs ahead, [first, last) each.
-          uint32_t runs[5][2];
-          int run_count = 0;
-          if (cx + 1 < nx) {
-            runs[run_count][0] = cell_start_[c + 1];
-            runs[run_count++][1] = cell_start_[c + 2];
-          }
-          const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
-          for (const auto& o : kAheadRows) {
-            const int y = cy + o[0], z = cz + o[1];
-            if (y < 0 || y >= ny || z >= nz) continue;
-            const size_t row_start = (static_cast<size_t>(z) * ny + y) * nx;
-            runs[run_count][0] = cell_start_[row_start + x_lo];
-            runs[run_count++][1] = cell_start_[row_start + x_hi + 1];
-          }
-          for (uint32_t si = cell_start_[c]; si < own_end; ++si) {
-            search(si, si + 1, own_end);
-            for (int run = 0; run < run_count; ++run) search(si, runs[run][0], runs[run][1]);
-          }
-        }
+        for (int cx = 0; cx < nx; ++cx) search_cell(cx, cy, cz);
       }
     }
   });

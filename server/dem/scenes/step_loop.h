@@ -77,16 +77,12 @@ class StepLoop {
   /// This process's wall time by section. The scene's share is what the windows
   /// between after_step calls held besides the steps.
   TimeBreakdown time_breakdown() const {
-    const StepTimes& step = sim_.step_times();
     TimeBreakdown t;
-    t.drift_s = step.drift_s;
-    t.neighbor_s = step.neighbor_s;
-    t.force_s = step.force_s;
-    t.contacts_s = step.contacts_s;
+    t.step = sim_.step_times();
     t.output_s = output_s_;
-    t.scene_s = std::max(0.0, loop_s_ - step.total_s());
+    t.scene_s = std::max(0.0, loop_s_ - t.step.total_s());
     t.wall_s = wall_time_s();
-    t.other_s = std::max(0.0, t.wall_s - step.total_s() - t.scene_s - t.output_s);
+    t.other_s = std::max(0.0, t.wall_s - t.step.total_s() - t.scene_s - t.output_s);
     return t;
   }
 
