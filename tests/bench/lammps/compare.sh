@@ -10,7 +10,11 @@
 # once more, untimed, counting its contacts every step: both codes' time a
 # contact-step, and their ratio, which a seed's draw moves less than the ratio a
 # particle-step (docs/performance.md, twenty-eighth round).
-#   tests/bench/lammps/compare.sh [SEED] [--angles | --contacts | --snowpile-only [--set K=V ...]]
+# SMALL_PILE_MAX_TIME_S raises the scene's 0.5 s limit: at 3 s the pour runs to its
+# end, where snowpile's stop rule finds the pile no longer growing (about 1 s),
+# and LAMMPS pours and settles for the same times (docs/performance.md, fortieth
+# round).
+#   [SMALL_PILE_MAX_TIME_S=S] tests/bench/lammps/compare.sh [SEED] [--angles | --contacts | --snowpile-only [--set K=V ...]]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../../.." && pwd)
@@ -40,6 +44,7 @@ matched=(--set seed=$seed --set repose.numerics.threads=1 --set repose.drag=fals
   --set repose.contact.rolling=ROLLING_SDS --set repose.contact.sds_rolling_stiffness_n_m=1.31
   --set repose.contact.sds_rolling_damping_n_s_m=8.5e-5 --set repose.contact.restitution=RESTITUTION_CONSTANT
   --set 'repose.interactions[0].restitution=0.6')
+[ -z "${SMALL_PILE_MAX_TIME_S:-}" ] || matched+=(--set "repose.stop.max_time_s=$SMALL_PILE_MAX_TIME_S")
 
 run_snowpile() {  # label, extra sets...
   local label=$1; shift
