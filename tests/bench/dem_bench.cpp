@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <random>
 #include <thread>
 #include <vector>
@@ -16,6 +18,7 @@
 #include "server/dem/contact/effective.h"
 #include "server/dem/contact/pair_model.h"
 #include "server/dem/forces/drag.h"
+#include "server/dem/io/particles_io.h"
 #include "server/dem/neighbor/verlet_list.h"
 #include "server/dem/parallel.h"
 #include "server/dem/scenes/repose.h"
@@ -365,6 +368,42 @@ BENCHMARK(BM_PouringPile)
     ->Args({20, 15, 2})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
+
+// The thesis run's last pile (tests/bench/thesis_full.sh's final.vtp, or the file
+// SNOWPILE_THESIS_PILE names), its grains over the platform placed at rest and
+// stepped by the thesis preset for 0.5 ms: a contact-step of the scene the preset
+// spends its hours in. The whole run's average rate is the measure to compare:
+// 46.4 ns of two threads' wall time (docs/performance.md, fortieth round).
+void BM_ThesisLastPile(benchmark::State& state) {
+  const char* named = std::getenv("SNOWPILE_THESIS_PILE");
+  const char* home = std::getenv("HOME");
+  const std::string path = named ? named : std::string(home ? home : ".") + "/thesis-run/output/1/final.vtp";
+  if (!std::filesystem::exists(path)) {
+    state.SkipWithError(("no thesis pile at " + path + ": run tests/bench/thesis_full.sh, or set SNOWPILE_THESIS_PILE")
+                            .c_str());
+    return;
+  }
+  auto spec = jobs::parse_spec_json(jobs::presets().at("thesis"));
+  spec.mutable_repose()->mutable_stop()->set_max_time_s(0.0005);
+  spec.mutable_repose()->mutable_numerics()->set_threads(static_cast<uint32_t>(state.range(0)));
+  auto scene = jobs::to_repose_scene(jobs::canonicalize(spec), nullptr, "");
+  // The pile and what falls onto it; grains that missed the platform are left out.
+  const double kept_radius_m = 0.5 * scene.platform_diameter_m + 1e-3;
+  for (const PileSphere& grain : read_particles(path)) {
+    if (grain.pos.z() > 0.0 && std::hypot(grain.pos.x(), grain.pos.y()) < kept_radius_m) {
+      scene.initial_pile.push_back(grain);
+    }
+  }
+  ReposeOutcome out;
+  for (auto _ : state) out = run_repose(scene);
+  const auto contact_steps = static_cast<double>(out.stats.contact_steps);
+  state.counters["grains"] = static_cast<double>(scene.initial_pile.size());
+  state.counters["contacts_a_step"] = contact_steps / static_cast<double>(out.stats.steps);
+  state.counters["contact_loop_ns"] = 1e9 * out.time_breakdown.step.contacts_s / contact_steps;
+  state.counters["wall_ns"] = 1e9 * out.wall_time_s / contact_steps;
+  state.counters["particle_steps_per_s"] = static_cast<double>(out.stats.particle_steps) / out.wall_time_s;
+}
+BENCHMARK(BM_ThesisLastPile)->ArgNames({"threads"})->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
 
 // What a step's team of two costs on this host before any work: a region, one
 // barrier and the region's end (a small step on two threads opens two regions,

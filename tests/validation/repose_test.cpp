@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "server/dem/scenes/repose.h"
 #include "server/dem/simulation.h"
@@ -85,6 +87,30 @@ TEST(Repose, GrainPlatformHoldsASphereInAHollowAtItsGeometricHeight) {
   sim.freeze(ball);
   for (int i = 0; i < 100; ++i) sim.step();
   EXPECT_TRUE(sim.bodies().pos[ball].allFinite());
+}
+
+TEST(Repose, AnInitialPileStartsAtRestWhereItWasPlaced) {
+  // Three grains placed on the platform (ReposeSceneConfig::initial_pile, for a
+  // benchmark that steps a pile again): 1 ms later they rest where they were put,
+  // held by the platform, and nothing poured has reached it (a 15 mm fall takes
+  // 55 ms), so they are the whole pile.
+  auto scene = jobs::to_repose_scene(jobs::canonicalize(jobs::parse_spec_json(kSmallScene)));
+  scene.max_time_s = 1e-3;
+  constexpr double r = 200e-6;
+  const double z = r * (1.0 - 1e-3);  // a thousandth of a radius into the platform's top
+  for (const double x : {-1e-3, 0.0, 1e-3}) scene.initial_pile.push_back({dem::Vec3(x, 0.0, z), r});
+  const auto out = dem::run_repose(scene);
+  EXPECT_EQ(out.pile_particle_count, 3u);
+  EXPECT_GT(out.created, 0u);
+  EXPECT_EQ(out.first_arrival_radius_m, r);  // the placed grains touch at the first step
+  // A grain whose radius is no particle type's is refused by its radius.
+  scene.initial_pile.push_back({dem::Vec3(2e-3, 0.0, z), 150e-6});
+  try {
+    dem::run_repose(scene);
+    ADD_FAILURE() << "a grain of no type's radius was placed";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("0.000150"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Repose, GrainsThatMissThePlatformGoBeforeTheFloor) {

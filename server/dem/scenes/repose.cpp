@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
+#include <string>
 
 #include "server/dem/io/checkpoint.h"
 #include "server/dem/io/particles_io.h"
@@ -69,6 +71,17 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     // The platform: its top face and its side (an ASA cylinder, thesis fig. 3.5).
     sim.add_wall(Wall{DiscWall{Vec3::Zero(), Vec3::UnitZ(), r_platform}, 1});
     sim.add_wall(Wall{CylinderWall{Vec3::Zero(), Vec3::UnitZ(), r_platform, -config.platform_thickness_m, 0.0}, 1});
+  }
+
+  for (const PileSphere& grain : config.initial_pile) {
+    const auto type = std::find_if(config.types.begin(), config.types.end(), [&](const HopperType& t) {
+      return std::abs(t.radius_m - grain.radius_m) <= 1e-9 * t.radius_m;
+    });
+    if (type == config.types.end() || type->clump) {
+      throw std::invalid_argument("initial pile: a grain of radius " + std::to_string(grain.radius_m) +
+                                  " m matches no sphere type's radius");
+    }
+    sim.add_sphere(grain.pos, Vec3::Zero(), grain.radius_m, 0, static_cast<uint32_t>(type - config.types.begin()));
   }
 
   Freezer freezer(config.freezing, sim);

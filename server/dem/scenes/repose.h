@@ -45,6 +45,10 @@ struct ReposeSceneConfig {
   double large_time_step_s = 0.0;
   double adaptive_coordination = 4.0;
   std::string output_dir;         // frames, final .vtp and .pvd go here when set
+  /// Grains placed at rest before the pour begins, each of the particle type with
+  /// its radius: a pile written by an earlier run, stepped again by a benchmark
+  /// (dem_bench's BM_ThesisLastPile). Not a spec field.
+  std::vector<PileSphere> initial_pile;
 };
 
 enum class ReposeStop { kStoppedGrowing, kMaxTime };
