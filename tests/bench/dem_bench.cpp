@@ -399,7 +399,13 @@ void BM_ThesisLastPile(benchmark::State& state) {
   const auto contact_steps = static_cast<double>(out.stats.contact_steps);
   state.counters["grains"] = static_cast<double>(scene.initial_pile.size());
   state.counters["contacts_a_step"] = contact_steps / static_cast<double>(out.stats.steps);
-  state.counters["contact_loop_ns"] = 1e9 * out.time_breakdown.step.contacts_s / contact_steps;
+  // Where a contact-step's wall time goes (TimeBreakdown), in ns.
+  const TimeBreakdown& times = out.time_breakdown;
+  state.counters["contact_loop_ns"] = 1e9 * times.step.contacts_s / contact_steps;
+  state.counters["rest_of_force_ns"] = 1e9 * (times.step.force_s - times.step.contacts_s) / contact_steps;
+  state.counters["drift_ns"] = 1e9 * times.step.drift_s / contact_steps;
+  state.counters["neighbor_ns"] = 1e9 * times.step.neighbor_s / contact_steps;
+  state.counters["scene_and_other_ns"] = 1e9 * (times.scene_s + times.output_s + times.other_s) / contact_steps;
   state.counters["wall_ns"] = 1e9 * out.wall_time_s / contact_steps;
   state.counters["particle_steps_per_s"] = static_cast<double>(out.stats.particle_steps) / out.wall_time_s;
 }
