@@ -740,6 +740,7 @@ void Simulation::compute_forces(bool closing_kick) {
     const bool lever_inertia = options.rolling != contact::RollingKind::kNone &&
                                options.rolling != contact::RollingKind::kSds;
     const SphereContactFacts* const facts = sphere_facts_.data();
+    const bool spheres_are_bodies = spheres_are_bodies_;
 
     // What the quick reject reads, addresses in locals: most listed pairs are
     // apart, and through the vectors each was loaded again after every store.
@@ -791,14 +792,30 @@ void Simulation::compute_forces(bool closing_kick) {
           in.m_eff_kg = im > 0.0 ? 1.0 / im : contact::effective_mass(fi.mass_kg, fj.mass_kg);
           in.lever_i_m = ri - 0.5 * in.overlap_m;
           in.lever_j_m = rj - 0.5 * in.overlap_m;
-          const Vec3 cp = pi - in.lever_i_m * in.normal;
-          const Vec3 arm_i = cp - bodies_.pos[bi];
-          const Vec3 arm_j = cp - bodies_.pos[bj];
-          in.v_rel = (vel_seen[bi] + omega_seen[bi].cross(arm_i)) - (vel_seen[bj] + omega_seen[bj].cross(arm_j));
-          // Under classic Verlet the dashpots see the same velocities as the springs.
-          in.slip_rel = estimate ? Vec3((bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
-                                        (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j)))
-                                 : in.v_rel;
+          // The arms from each body's centre of mass to the contact point. A body of
+          // one sphere has them along the normal, -l_i n and l_j n (l_i + l_j is
+          // the distance), so w_i x arm_i - w_j x arm_j = -(l_i w_i + l_j w_j) x n:
+          // one cross product for both spins, one for both torques below, and no
+          // load of the bodies' positions (the thesis's last pile 7% faster a
+          // contact-step: docs/performance.md, fortieth round).
+          Vec3 arm_i, arm_j;
+          if (spheres_are_bodies) {
+            in.v_rel = (vel_seen[bi] - vel_seen[bj]) -
+                       (in.lever_i_m * omega_seen[bi] + in.lever_j_m * omega_seen[bj]).cross(in.normal);
+            // Under classic Verlet the dashpots see the same velocities as the springs.
+            in.slip_rel =
+                estimate ? Vec3((bodies_.vel[bi] - bodies_.vel[bj]) -
+                                (in.lever_i_m * bodies_.omega[bi] + in.lever_j_m * bodies_.omega[bj]).cross(in.normal))
+                         : in.v_rel;
+          } else {
+            const Vec3 cp = pi - in.lever_i_m * in.normal;
+            arm_i = cp - bodies_.pos[bi];
+            arm_j = cp - bodies_.pos[bj];
+            in.v_rel = (vel_seen[bi] + omega_seen[bi].cross(arm_i)) - (vel_seen[bj] + omega_seen[bj].cross(arm_j));
+            in.slip_rel = estimate ? Vec3((bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) -
+                                          (bodies_.vel[bj] + bodies_.omega[bj].cross(arm_j)))
+                                   : in.v_rel;
+          }
           in.omega_rel = bodies_.omega[bi] - bodies_.omega[bj];
           // 1 / (I + m l^2) of each body about the contact point (0 when it cannot
           // turn), for the laws that read it: two divisions a contact otherwise.
@@ -833,8 +850,14 @@ void Simulation::compute_forces(bool closing_kick) {
           touched_hi = std::max(touched_hi, std::max(bi, bj));
           force[bi] += out.force_on_i;
           force[bj] -= out.force_on_i;
-          torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
-          torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
+          if (spheres_are_bodies) {
+            const Vec3 turn = in.normal.cross(out.force_on_i);
+            torque[bi] += out.rolling_torque_i - in.lever_i_m * turn;
+            torque[bj] += out.rolling_torque_j - in.lever_j_m * turn;
+          } else {
+            torque[bi] += arm_i.cross(out.force_on_i) + out.rolling_torque_i;
+            torque[bj] -= arm_j.cross(out.force_on_i) - out.rolling_torque_j;
+          }
         }
         // Only the walls the sphere may touch before the next build: a grain on
         // the platform's face skips its side, a wall search of two roots and two
@@ -855,8 +878,9 @@ void Simulation::compute_forces(bool closing_kick) {
           in.m_eff_kg = fi.mass_kg;
           in.lever_i_m = ri - 0.5 * in.overlap_m;
           in.lever_j_m = 0.0;
-          const Vec3 cp = pi - in.lever_i_m * in.normal;
-          const Vec3 arm_i = cp - bodies_.pos[bi];
+          // A body of one sphere has its arm along the normal (above).
+          const Vec3 arm_i = spheres_are_bodies ? Vec3(-in.lever_i_m * in.normal)
+                                                : Vec3(pi - in.lever_i_m * in.normal - bodies_.pos[bi]);
           in.v_rel = vel_seen[bi] + omega_seen[bi].cross(arm_i);
           in.slip_rel = estimate ? Vec3(bodies_.vel[bi] + bodies_.omega[bi].cross(arm_i)) : in.v_rel;
           in.omega_rel = bodies_.omega[bi];
@@ -1007,8 +1031,9 @@ void Simulation::refresh_body_factors() {
   }
   const auto& counts = bodies_.sphere_count;
   // Not with no bodies: the lanes' addresses are those of the arrays' first elements.
-  lanes_apply_ = config_.lane_passes && nb > 0 && spheres_.size() == nb &&
-                 std::all_of(counts.begin(), counts.end(), [](uint32_t n) { return n == 1; });
+  spheres_are_bodies_ = nb > 0 && spheres_.size() == nb &&
+                        std::all_of(counts.begin(), counts.end(), [](uint32_t n) { return n == 1; });
+  lanes_apply_ = config_.lane_passes && spheres_are_bodies_;
   if (!lanes_apply_) return;
   lane_inv_mass_.resize(3 * nb);
   lane_inv_inertia_.resize(3 * nb);

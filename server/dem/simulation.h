@@ -346,7 +346,8 @@ class Simulation {
     Motion motion;
   };
   std::vector<SphereContactFacts> sphere_facts_;
-  bool lanes_apply_ = false;        // every body is one sphere, body b's sphere b
+  bool spheres_are_bodies_ = false;  // every body is one sphere, body b's sphere b
+  bool lanes_apply_ = false;         // spheres_are_bodies_ and SimulationConfig::lane_passes
   bool body_factors_stale_ = true;  // motions, number or order changed since the fill
 };
 

@@ -130,6 +130,43 @@ TEST(Clump, TorqueFreeSpinConservesAngularMomentumAndEnergy) {
   EXPECT_GT((sim.bodies().omega[0].normalized() - Vec3(300, 50, 120).normalized()).norm(), 1e-3);
 }
 
+TEST(Contacts, ArmsAlongTheNormalGiveWhatTheArmsThroughTheCentresGive) {
+  // A scene of one-sphere bodies takes each arm as -l_i n and l_j n along the
+  // normal (Simulation::compute_forces). With a two-sphere clump in the scene
+  // every arm goes through the bodies' centres instead. Two spinning spheres in
+  // an oblique JKR contact, one also on a wall, must move the same either way to
+  // round-off: the clump, far off, touches nothing.
+  const Vec3 spin0[2] = {Vec3(30.0, -50.0, 20.0), Vec3(-40.0, 10.0, 60.0)};
+  auto run = [&](bool with_clump) {
+    SimulationConfig c;
+    c.time_step_s = 0.2 * rayleigh_time_step_s(300e-6, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
+    InteractionTable table({kIce});
+    table.set(0, 0, {0.218, 0.3, 0.1, 0.6});
+    Simulation sim(c, table);
+    sim.add_wall(Wall{PlaneWall{Vec3(0, 0, -300e-6), Vec3::UnitZ()}, 0});
+    sim.add_sphere(Vec3::Zero(), Vec3(0.01, 0.0, -0.002), 300e-6, 0);
+    sim.add_sphere(549.99e-6 * Vec3(3, 2, 4).normalized(), Vec3(-0.02, 0.01, 0.0), 250e-6, 0);  // 10 nm overlap
+    sim.set_angular_velocity(0, spin0[0]);
+    sim.set_angular_velocity(1, spin0[1]);
+    if (with_clump) {
+      sim.add_clump(Vec3(0.05, 0.05, 0.05), Quat::Identity(), Vec3::Zero(),
+                    {{Vec3(-200e-6, 0, 0), 200e-6}, {Vec3(200e-6, 0, 0), 200e-6}}, 0);
+    }
+    for (int i = 0; i < 2000; ++i) sim.step();
+    return sim;
+  };
+  const Simulation spheres = run(false), with_clump = run(true);
+  ASSERT_GT(spheres.stats().contact_steps, 3000u);  // both contacts held throughout
+  for (uint32_t b = 0; b < 2; ++b) {
+    const auto& p = spheres.bodies();
+    const auto& q = with_clump.bodies();
+    EXPECT_LT((p.pos[b] - q.pos[b]).norm(), 1e-12 * 300e-6) << b;
+    EXPECT_LT((p.vel[b] - q.vel[b]).norm(), 1e-9 * p.vel[b].norm()) << b;
+    EXPECT_LT((p.omega[b] - q.omega[b]).norm(), 1e-9 * p.omega[b].norm()) << b;
+    EXPECT_GT((p.omega[b] - spin0[b]).norm(), 10.0) << b;  // the contacts' torques braked the spins
+  }
+}
+
 TEST(HardCases, NearlyElasticBouncingHasBoundedEnergyOverAMillionSteps) {
   SimulationConfig c;
   c.contact.adhesion = contact::AdhesionKind::kNone;
