@@ -796,13 +796,13 @@ void Simulation::compute_forces(bool closing_kick) {
           // one sphere has them along the normal, -l_i n and l_j n (l_i + l_j is
           // the distance), so w_i x arm_i - w_j x arm_j = -(l_i w_i + l_j w_j) x n:
           // one cross product for both spins, one for both torques below, and no
-          // load of the bodies' positions (the thesis's last pile 7% faster a
-          // contact-step: docs/performance.md, fortieth round).
+          // load of the bodies' positions (the thesis's last pile 6% faster a
+          // contact-step: docs/performance.md, fortieth round). Under classic
+          // Verlet the dashpots see the same velocities as the springs.
           Vec3 arm_i, arm_j;
           if (spheres_are_bodies) {
             in.v_rel = (vel_seen[bi] - vel_seen[bj]) -
                        (in.lever_i_m * omega_seen[bi] + in.lever_j_m * omega_seen[bj]).cross(in.normal);
-            // Under classic Verlet the dashpots see the same velocities as the springs.
             in.slip_rel =
                 estimate ? Vec3((bodies_.vel[bi] - bodies_.vel[bj]) -
                                 (in.lever_i_m * bodies_.omega[bi] + in.lever_j_m * bodies_.omega[bj]).cross(in.normal))
