@@ -40,6 +40,18 @@ benchmark::Counter per_second(double count) { return benchmark::Counter(count, b
 
 const MaterialProps kIce{"ice", 9.7e9 * kScale, 0.31, 920.0};
 
+// Where each unit of work's time went (StepTimes since `before`, over `units`), in
+// ns: the contact loop, the rest of the force pass (the reduction, body forces and
+// closing kick), the drift and the neighbor list.
+void add_section_counters(benchmark::State& state, const StepTimes& now, const StepTimes& before, double units) {
+  const double ns_each = 1e9 / units;
+  const double contacts_s = now.contacts_s - before.contacts_s;
+  state.counters["contact_loop_ns"] = contacts_s * ns_each;
+  state.counters["rest_of_force_ns"] = ((now.force_s - before.force_s) - contacts_s) * ns_each;
+  state.counters["drift_ns"] = (now.drift_s - before.drift_s) * ns_each;
+  state.counters["neighbor_ns"] = (now.neighbor_s - before.neighbor_s) * ns_each;
+}
+
 // Ice on ice at E/1000 with eq. 3.4's adhesion.
 InteractionTable ice_table(double restitution = 1.0) {
   InteractionTable table({kIce});
@@ -117,14 +129,8 @@ void BM_SettledBed(benchmark::State& state) {
   for (auto _ : state) sim.step();
   const double particle_steps = static_cast<double>(sim.stats().particle_steps - steps0);
   state.counters["particle_steps_per_s"] = per_second(particle_steps);
-  // Where a particle-step's time goes (StepTimes), in ns: the contact loop, the
-  // rest of the force pass (the reduction and the closing kick), the drift.
-  const StepTimes& times = sim.step_times();
-  const double ns_each = 1e9 / particle_steps;
-  state.counters["contacts_ns"] = (times.contacts_s - times0.contacts_s) * ns_each;
-  state.counters["reduce_kick_ns"] =
-      ((times.force_s - times0.force_s) - (times.contacts_s - times0.contacts_s)) * ns_each;
-  state.counters["drift_ns"] = (times.drift_s - times0.drift_s) * ns_each;
+  // Where a particle-step's time goes.
+  add_section_counters(state, sim.step_times(), times0, particle_steps);
   // The coordination number: a wall contact counts once, for its grain.
   state.counters["contacts_per_particle"] = sim.mean_coordination();
   // The beds differ in contacts a particle (a small bed has more of its grains on
@@ -399,12 +405,9 @@ void BM_ThesisLastPile(benchmark::State& state) {
   const auto contact_steps = static_cast<double>(out.stats.contact_steps);
   state.counters["grains"] = static_cast<double>(scene.initial_pile.size());
   state.counters["contacts_a_step"] = contact_steps / static_cast<double>(out.stats.steps);
-  // Where a contact-step's wall time goes (TimeBreakdown), in ns.
+  // Where a contact-step's wall time goes.
   const TimeBreakdown& times = out.time_breakdown;
-  state.counters["contact_loop_ns"] = 1e9 * times.step.contacts_s / contact_steps;
-  state.counters["rest_of_force_ns"] = 1e9 * (times.step.force_s - times.step.contacts_s) / contact_steps;
-  state.counters["drift_ns"] = 1e9 * times.step.drift_s / contact_steps;
-  state.counters["neighbor_ns"] = 1e9 * times.step.neighbor_s / contact_steps;
+  add_section_counters(state, times.step, StepTimes{}, contact_steps);
   state.counters["scene_and_other_ns"] = 1e9 * (times.scene_s + times.output_s + times.other_s) / contact_steps;
   state.counters["wall_ns"] = 1e9 * out.wall_time_s / contact_steps;
   state.counters["particle_steps_per_s"] = static_cast<double>(out.stats.particle_steps) / out.wall_time_s;

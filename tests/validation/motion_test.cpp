@@ -160,9 +160,11 @@ TEST(Contacts, ArmsAlongTheNormalGiveWhatTheArmsThroughTheCentresGive) {
   for (uint32_t b = 0; b < 2; ++b) {
     const auto& p = spheres.bodies();
     const auto& q = with_clump.bodies();
-    EXPECT_LT((p.pos[b] - q.pos[b]).norm(), 1e-12 * 300e-6) << b;
+    // Measured: 1.4e-15 of a radius, 9.5e-11 of the speed, 1.5e-11 of the spin
+    // (the grains have nearly stopped, so their round-off is large against it).
+    EXPECT_LT((p.pos[b] - q.pos[b]).norm(), 1e-14 * 300e-6) << b;
     EXPECT_LT((p.vel[b] - q.vel[b]).norm(), 1e-9 * p.vel[b].norm()) << b;
-    EXPECT_LT((p.omega[b] - q.omega[b]).norm(), 1e-9 * p.omega[b].norm()) << b;
+    EXPECT_LT((p.omega[b] - q.omega[b]).norm(), 2e-10 * p.omega[b].norm()) << b;
     EXPECT_GT((p.omega[b] - spin0[b]).norm(), 10.0) << b;  // the contacts' torques braked the spins
   }
 }

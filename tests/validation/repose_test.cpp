@@ -89,11 +89,11 @@ TEST(Repose, GrainPlatformHoldsASphereInAHollowAtItsGeometricHeight) {
   EXPECT_TRUE(sim.bodies().pos[ball].allFinite());
 }
 
-TEST(Repose, AnInitialPileStartsAtRestWhereItWasPlaced) {
+TEST(Repose, AnInitialPileIsTheWholePileUntilPouredGrainsLand) {
   // Three grains placed on the platform (ReposeSceneConfig::initial_pile, for a
-  // benchmark that steps a pile again): 1 ms later they rest where they were put,
-  // held by the platform, and nothing poured has reached it (a 15 mm fall takes
-  // 55 ms), so they are the whole pile.
+  // benchmark that steps a pile again): 1 ms later they rest on the platform,
+  // held by it, and nothing poured has reached it (a 15 mm fall takes 55 ms), so
+  // they are the whole pile.
   auto scene = jobs::to_repose_scene(jobs::canonicalize(jobs::parse_spec_json(kSmallScene)));
   scene.max_time_s = 1e-3;
   constexpr double r = 200e-6;
