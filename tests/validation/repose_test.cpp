@@ -109,7 +109,10 @@ TEST(Repose, AnInitialPileIsTheWholePileUntilPouredGrainsLand) {
     dem::run_repose(scene);
     ADD_FAILURE() << "a grain of no type's radius was placed";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("0.000150"), std::string::npos) << e.what();
+    // The radius as given and the radii the types have, each readable.
+    EXPECT_NE(std::string(e.what()).find("radius 0.00015 m matches no sphere type's radius (0.0002 m)"),
+              std::string::npos)
+        << e.what();
   }
 }
 

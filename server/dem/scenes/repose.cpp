@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -78,8 +79,17 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       return std::abs(t.radius_m - grain.radius_m) <= 1e-9 * t.radius_m;
     });
     if (type == config.types.end() || type->clump) {
-      throw std::invalid_argument("initial pile: a grain of radius " + std::to_string(grain.radius_m) +
-                                  " m matches no sphere type's radius");
+      // Radii as %g: a 10 um grain reads 1e-05 m, not std::to_string's 0.000010.
+      std::ostringstream msg;
+      msg << "initial pile: a grain of radius " << grain.radius_m << " m matches no sphere type's radius (";
+      const char* separator = "";
+      for (const HopperType& t : config.types) {
+        if (t.clump) continue;
+        msg << separator << t.radius_m << " m";
+        separator = ", ";
+      }
+      msg << ")";
+      throw std::invalid_argument(msg.str());
     }
     sim.add_sphere(grain.pos, Vec3::Zero(), grain.radius_m, 0, static_cast<uint32_t>(type - config.types.begin()));
   }
