@@ -89,23 +89,23 @@ void print_message(const pb::Message& msg, const std::string& indent) {
 }
 
 // LAMMPS's "timing breakdown" at the end of a run: each section's seconds and
-// share of this process's wall time, the step's parts first; the contact loop
-// indented under force, of which it is a part (older results have none).
+// share of this process's wall time, in the order and with the names that
+// result.proto's time_section options give (the dashboard shows the same); a
+// part of a section indented under it, left out where the result has none.
 void print_time_breakdown(const snowpile::v1::TimeBreakdown& t) {
   if (t.wall_s() <= 0.0) return;
-  std::vector<std::pair<const char*, double>> rows = {
-      {"force      contact laws, body forces, closing half kick", t.force_s()},
-      {"neighbor   list rebuilds, cell sorts", t.neighbor_s()},
-      {"drift      first half kick, drift, reach test", t.drift_s()},
-      {"scene      insertion, freezing, removal, pile checks", t.scene_s()},
-      {"output     particle files, checkpoints", t.output_s()},
-      {"other      setup, resuming, measuring", t.other_s()},
-  };
-  if (t.contacts_s() > 0.0) {
-    rows.insert(rows.begin() + 1, {"  contacts   of force: the contact loop, threads' wait", t.contacts_s()});
-  }
   std::printf("\nwhere this process's %.3g s of wall time went\n", t.wall_s());
-  for (const auto& [what, seconds] : rows) {
+  const auto* descriptor = t.GetDescriptor();
+  const auto* refl = t.GetReflection();
+  for (int i = 0; i < descriptor->field_count(); ++i) {
+    const auto* f = descriptor->field(i);
+    if (!f->options().HasExtension(snowpile::v1::time_section)) continue;
+    const auto& section = f->options().GetExtension(snowpile::v1::time_section);
+    const double seconds = refl->GetDouble(t, f);
+    const bool part = !section.part_of().empty();
+    if (part && seconds <= 0.0) continue;
+    char what[96];
+    std::snprintf(what, sizeof what, "%s%-10s %s", part ? "  " : "", section.name().c_str(), section.holds().c_str());
     std::printf("  %-56s %10.3f s %6.1f%%\n", what, seconds, 100.0 * seconds / t.wall_s());
   }
 }

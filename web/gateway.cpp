@@ -28,6 +28,22 @@ std::string to_json(const google::protobuf::Message& message) {
   return out;
 }
 
+// TimeBreakdown's sections in result.proto's order, as its time_section options
+// name them: [{"field": "force_s", "name": "force", "holds": ..., "part_of": ""}, ...],
+// so the dashboard's table and the CLI's come from one place.
+std::string time_sections_json() {
+  std::string out = "[";
+  const auto* descriptor = v1::TimeBreakdown::descriptor();
+  for (int i = 0; i < descriptor->field_count(); ++i) {
+    const auto* f = descriptor->field(i);
+    if (!f->options().HasExtension(v1::time_section)) continue;
+    const std::string section = to_json(f->options().GetExtension(v1::time_section));  // {"name": ...}
+    if (out.size() > 1) out += ",";
+    out += "{\"field\":\"" + f->name() + "\"," + section.substr(1);
+  }
+  return out + "]";
+}
+
 std::string error_json(const std::string& message) {
   std::string escaped;
   for (char c : message) {
@@ -182,7 +198,7 @@ void Gateway::routes() {
   http.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
     // Never the token itself: only whether the dashboard may change anything.
     res.set_content(std::string("{\"read_only\":") + (options_.token.empty() ? "true" : "false") + ",\"server\":\"" +
-                        options_.server + "\"}",
+                        options_.server + "\",\"time_sections\":" + time_sections_json() + "}",
                     "application/json");
   });
 

@@ -159,6 +159,13 @@ test('the job page shows the profile chart and the angle', async () => {
   assert.equal(await page.locator('#time-table tr').count(), 7);
   const forceShare = await page.textContent('#time-table tr[data-section="force"] .share');
   assert.equal(forceShare, `${((100 * times.force_s) / times.wall_s).toFixed(1)}%`);
+  // The rows' names and what each holds are result.proto's time_section options,
+  // as the gateway gives them and the CLI prints them, in their order.
+  const { time_sections: sections } = await getJson(`${base()}/api/info`);
+  assert.deepEqual(await page.locator('#time-table tr').evaluateAll((rows) => rows.map((r) => r.dataset.section)),
+    sections.map((s) => s.name));
+  assert.equal(await page.textContent('#time-table tr[data-section="neighbor"] td.muted'),
+    sections.find((s) => s.field === 'neighbor_s').holds);
   const contactRow = page.locator('#time-table tr[data-section="force"] + tr');
   assert.equal(await contactRow.getAttribute('data-section'), 'contacts');
   assert.equal(await contactRow.getAttribute('class'), 'part');

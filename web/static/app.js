@@ -124,25 +124,18 @@ function keyValueTable(rows, id) {
 
 // Where the run's wall time went (RunStats.time_breakdown), as LAMMPS ends a run:
 // each section's seconds and its share of the process's wall time, as a bar.
-// The contact loop is a part of force, shown under it (older results have none).
-const TIME_SECTIONS = [
-  ['force_s', 'force', 'contact laws, body forces, closing half kick'],
-  ['contacts_s', 'contacts', 'of force: the contact loop, threads\' wait', { part: true }],
-  ['neighbor_s', 'neighbor', 'list rebuilds, cell sorts'],
-  ['drift_s', 'drift', 'first half kick, drift, reach test'],
-  ['scene_s', 'scene', 'insertion, freezing, removal, pile checks'],
-  ['output_s', 'output', 'particle files, checkpoints'],
-  ['other_s', 'other', 'setup, resuming, measuring'],
-];
-function timeTable(breakdown) {
+// `sections` are result.proto's time_section options (the gateway's /api/info),
+// the names the CLI prints; a part of a section (the contact loop, of force) is
+// shown under it, and left out where the result has none.
+function timeTable(breakdown, sections) {
   const wall = breakdown.wall_s;
-  const shown = TIME_SECTIONS.filter(([key, , , kind]) => !kind?.part || breakdown[key] > 0);
-  return h('table', { id: 'time-table' }, h('tbody', {}, ...shown.map(([key, name, what, kind]) => {
-    const seconds = breakdown[key] || 0;  // proto3 JSON leaves zeros out
+  const shown = sections.filter((s) => !s.part_of || breakdown[s.field] > 0);
+  return h('table', { id: 'time-table' }, h('tbody', {}, ...shown.map(({ field, name, holds: what, part_of: partOf }) => {
+    const seconds = breakdown[field] || 0;  // proto3 JSON leaves zeros out
     const share = (100 * seconds) / wall;
     const fill = h('div', { class: 'fill' });
     fill.style.width = `${share.toFixed(1)}%`;  // through the CSSOM: the CSP refuses style attributes
-    return h('tr', { 'data-section': name, ...(kind?.part ? { class: 'part' } : {}) }, h('td', {}, name), h('td', { class: 'muted' }, what),
+    return h('tr', { 'data-section': name, ...(partOf ? { class: 'part' } : {}) }, h('td', {}, name), h('td', { class: 'muted' }, what),
       h('td', { class: 'num' }, `${fmt(seconds, 3)} s`), h('td', {}, h('div', { class: 'bar' }, fill)),
       h('td', { class: 'num share' }, `${share.toFixed(1)}%`));
   })));
@@ -206,10 +199,11 @@ async function jobPage(id) {
     if (job.result) {
       const kind = repose || job.result.impact || job.result.pulloff || {};
       const times = job.result.stats?.time_breakdown;
+      const sections = await serverInfo.then((info) => info.time_sections || [], () => []);
       cards.push(h('div', { class: 'card' }, h('h2', {}, 'Metrics'), keyValueTable(scalars(kind), 'metrics-table'),
         h('h2', {}, 'Run'), keyValueTable(scalars(job.result.stats), 'stats-table'),
-        ...(times?.wall_s > 0
-          ? [h('h2', {}, `Where this process's ${fmt(times.wall_s, 3)} s of wall time went`), timeTable(times)]
+        ...(times?.wall_s > 0 && sections.length
+          ? [h('h2', {}, `Where this process's ${fmt(times.wall_s, 3)} s of wall time went`), timeTable(times, sections)]
           : [])));
     }
     cards.push(h('div', { class: 'card' }, h('h2', {}, 'Parameters (canonical spec)'),
@@ -287,7 +281,10 @@ function route() {
 }
 
 window.addEventListener('hashchange', route);
-api('/api/info').then((info) => {
+// The gateway's facts, fetched once: its mode, the daemon's address and the
+// time sections' names.
+const serverInfo = api('/api/info');
+serverInfo.then((info) => {
   document.getElementById('mode').textContent = info.read_only ? 'read-only' : 'token configured';
   document.getElementById('server').textContent = info.server;
 }).catch(() => {});
