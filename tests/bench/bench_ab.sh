@@ -63,7 +63,7 @@ for name in sorted({n for n, _ in times}):
         line = f"  {path}: {len(runs)} runs, fastest {' '.join(f'{t:g}' for t in fastest)}"
         if b > 0:
             ratios = sorted(runs[r] / base[r] for r in runs if r in base)
-            if len(ratios) >= 4:
+            if len(ratios) >= 2:
                 q = statistics.quantiles(ratios, n=4)
                 line += f"; against the first, round by round: median {q[1]:.4f} (quartiles {q[0]:.4f}, {q[2]:.4f})"
         print(line)

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# tests/bench/bench_ab.sh on a short benchmark: each build's runs and fastest times,
+# the ratio against the first build round by round; a missing build or too few
+# arguments exit 2 with the usage. Times are not checked (a timing is not a test).
+# usage: bench_ab_test.sh DEM_BENCH
+set -euo pipefail
+bench=$1
+script=$(dirname "$0")/../bench/bench_ab.sh
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+check() {  # check NAME CONDITION...
+  local name=$1; shift
+  if "$@"; then echo "ok: $name"; else echo "FAILED: $name"; failures=$((failures + 1)); fi
+}
+
+cp "$bench" "$tmp/before"
+bash "$script" -n 3 -c 0 'BM_ContactLaw/matched:0$' "$tmp/before" "$bench" > "$tmp/out.txt"
+cat "$tmp/out.txt"
+check "a row a build a round" test "$(grep -c ' BM_ContactLaw/matched:0 ' "$tmp/out.txt")" -eq 6
+check "the first build's summary" grep -q "^  $tmp/before: 3 runs, fastest [0-9.e+-]* [0-9.e+-]* [0-9.e+-]*$" "$tmp/out.txt"
+check "the second against the first" \
+  grep -qE "^  $bench: 3 runs, fastest .*; against the first, round by round: median [0-9.]+ \(quartiles [0-9.]+, [0-9.]+\)$" "$tmp/out.txt"
+
+set +e
+bash "$script" 'BM_ContactLaw' "$tmp/before" "$tmp/missing" > "$tmp/missing.txt" 2>&1
+missing_rc=$?
+bash "$script" 'BM_ContactLaw' "$tmp/before" > "$tmp/short.txt" 2>&1
+short_rc=$?
+set -e
+check "a missing build exits 2" test "$missing_rc" -eq 2
+check "naming it" grep -q "$tmp/missing is not an executable" "$tmp/missing.txt"
+check "one build alone exits 2 with the usage" test "$short_rc" -eq 2
+check "the usage" grep -q "bench_ab.sh \[-n ROUNDS\]" "$tmp/short.txt"
+
+[ "$failures" -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
