@@ -11,11 +11,7 @@ if [[ "${SNOWPILE_IN_NETNS:-}" != 1 ]]; then
   SNOWPILE_IN_NETNS=1 exec unshare --net bash "$0" "$@"
 fi
 
-fails=0
-check() {
-  local what=$1; shift
-  if "$@"; then echo "ok   $what"; else echo "FAIL $what"; fails=$((fails + 1)); fi
-}
+. "$(dirname "$0")/../lib/check.sh"
 tmp=$(mktemp -d)
 pid=""
 trap '[[ -n "$pid" ]] && kill "$pid" 2>/dev/null; rm -rf "$tmp"' EXIT
@@ -77,5 +73,4 @@ timeout 20 "$cli" jobs --token "$token" > /dev/null 2>&1; rc=$?
 check "plaintext to a TLS daemon: no answer (exit 3)" test $rc -eq 3
 stop
 
-echo "auth test: $fails failure(s)"
-exit $((fails > 0))
+check_exit

@@ -8,11 +8,7 @@ set -euo pipefail
 cli=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-failures=0
-check() {  # check NAME CONDITION...
-  local name=$1; shift
-  if "$@"; then echo "ok: $name"; else echo "FAILED: $name"; failures=$((failures + 1)); fi
-}
+. "$(dirname "$0")/../lib/check.sh"
 
 # A cone of 100 µm spheres, 45° flanks (height = 4 mm - radius), on the 25 mm platform.
 python3 - "$tmp/cone.csv" <<'PY'
@@ -67,4 +63,4 @@ sys.exit(0 if t['force_s'] > 0 and 0 < t.get('contacts_s', 0.0) < t['force_s'] a
 "$cli" run impact --quiet > "$tmp/impact.txt"
 check "run: the table names each section with its share, the contact loop indented under force" bash -c \
   "grep -q \"^where this process's .* s of wall time went\" '$tmp/impact.txt' && grep -qE '^  force .* s +[0-9.]+%' '$tmp/impact.txt' && grep -A1 -E '^  force ' '$tmp/impact.txt' | grep -qE '^    contacts .* s +[0-9.]+%'"
-[[ $failures -eq 0 ]] || { echo "$failures check(s) failed"; exit 1; }
+check_exit

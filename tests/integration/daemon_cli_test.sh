@@ -9,11 +9,7 @@ tmp=$(mktemp -d)
 pid=""
 cleanup() { [[ -n "$pid" ]] && kill -9 "$pid" 2>/dev/null; rm -rf "$tmp"; }
 trap cleanup EXIT
-failures=0
-check() {  # check NAME CONDITION...
-  local name=$1; shift
-  if "$@"; then echo "ok: $name"; else echo "FAILED: $name"; failures=$((failures + 1)); fi
-}
+. "$(dirname "$0")/../lib/check.sh"
 
 start_daemon() {
   # Gone first: polling the last daemon's file before the new redirection
@@ -192,5 +188,4 @@ set +e
 set -e
 check "public bind without token refused" bash -c "test $public_rc -eq 2 && grep -q token-file '$tmp/public.err'"
 
-echo "$((33 - failures)) passed, $failures failed"
-exit $((failures > 0))
+check_exit

@@ -8,11 +8,7 @@ bench=$1
 script=$(dirname "$0")/../bench/bench_ab.sh
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-failures=0
-check() {  # check NAME CONDITION...
-  local name=$1; shift
-  if "$@"; then echo "ok: $name"; else echo "FAILED: $name"; failures=$((failures + 1)); fi
-}
+. "$(dirname "$0")/../lib/check.sh"
 
 cp "$bench" "$tmp/before"
 bash "$script" -n 3 -c 0 'BM_ContactLaw/matched:0$' "$tmp/before" "$bench" > "$tmp/out.txt"
@@ -33,4 +29,4 @@ check "naming it" grep -q "$tmp/missing is not an executable" "$tmp/missing.txt"
 check "one build alone exits 2 with the usage" test "$short_rc" -eq 2
 check "the usage" grep -q "bench_ab.sh \[-n ROUNDS\]" "$tmp/short.txt"
 
-[ "$failures" -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
+check_exit
