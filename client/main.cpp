@@ -19,6 +19,7 @@
 
 #include "client/progress_bar.h"
 #include "client/remote.h"
+#include "client/tables.h"
 #include "server/dem/io/particles_io.h"
 #include "server/dem/metrics/pile.h"
 #include "server/dem/simulation.h"
@@ -95,13 +96,8 @@ void print_message(const pb::Message& msg, const std::string& indent) {
 void print_time_breakdown(const snowpile::v1::TimeBreakdown& t) {
   if (t.wall_s() <= 0.0) return;
   std::printf("\nwhere this process's %.3g s of wall time went\n", t.wall_s());
-  const auto* descriptor = t.GetDescriptor();
-  const auto* refl = t.GetReflection();
-  for (int i = 0; i < descriptor->field_count(); ++i) {
-    const auto* f = descriptor->field(i);
-    if (!f->options().HasExtension(snowpile::v1::time_section)) continue;
-    const auto& section = f->options().GetExtension(snowpile::v1::time_section);
-    const double seconds = refl->GetDouble(t, f);
+  for (const auto& [field, section] : snowpile::client::time_sections()) {
+    const double seconds = t.GetReflection()->GetDouble(t, field);
     const bool part = !section.part_of().empty();
     if (part && seconds <= 0.0) continue;
     char what[96];

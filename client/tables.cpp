@@ -4,6 +4,16 @@
 
 namespace snowpile::client {
 
+std::vector<std::pair<const google::protobuf::FieldDescriptor*, v1::TimeSection>> time_sections() {
+  std::vector<std::pair<const google::protobuf::FieldDescriptor*, v1::TimeSection>> rows;
+  const auto* descriptor = v1::TimeBreakdown::descriptor();
+  for (int i = 0; i < descriptor->field_count(); ++i) {
+    const auto* f = descriptor->field(i);
+    if (f->options().HasExtension(v1::time_section)) rows.emplace_back(f, f->options().GetExtension(v1::time_section));
+  }
+  return rows;
+}
+
 std::string sweep_csv(const v1::Sweep& sweep) {
   std::string out = "job_id";
   for (const auto& a : sweep.axes()) out += "," + a.path();

@@ -33,13 +33,9 @@ std::string to_json(const google::protobuf::Message& message) {
 // so the dashboard's table and the CLI's come from one place.
 std::string time_sections_json() {
   std::string out = "[";
-  const auto* descriptor = v1::TimeBreakdown::descriptor();
-  for (int i = 0; i < descriptor->field_count(); ++i) {
-    const auto* f = descriptor->field(i);
-    if (!f->options().HasExtension(v1::time_section)) continue;
-    const std::string section = to_json(f->options().GetExtension(v1::time_section));  // {"name": ...}
+  for (const auto& [field, section] : client::time_sections()) {
     if (out.size() > 1) out += ",";
-    out += "{\"field\":\"" + f->name() + "\"," + section.substr(1);
+    out += "{\"field\":\"" + field->name() + "\"," + to_json(section).substr(1);  // to_json: {"name": ...}
   }
   return out + "]";
 }

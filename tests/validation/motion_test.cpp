@@ -156,7 +156,9 @@ TEST(Contacts, ArmsAlongTheNormalGiveWhatTheArmsThroughTheCentresGive) {
     return sim;
   };
   const Simulation spheres = run(false), with_clump = run(true);
-  ASSERT_GT(spheres.stats().contact_steps, 3000u);  // both contacts held throughout
+  // Both contacts (the pair's and the wall's) held at every one of the 2,000 steps, in both runs.
+  ASSERT_EQ(spheres.stats().contact_steps, 4000u);
+  ASSERT_EQ(with_clump.stats().contact_steps, 4000u);
   for (uint32_t b = 0; b < 2; ++b) {
     const auto& p = spheres.bodies();
     const auto& q = with_clump.bodies();
