@@ -40,15 +40,19 @@ std::string time_sections_json() {
   return out + "]";
 }
 
-std::string error_json(const std::string& message) {
-  std::string escaped;
-  for (char c : message) {
-    if (c == '"' || c == '\\') escaped += '\\';
+// `text` as a JSON string, quoted; control characters, which no message or
+// address needs, are dropped.
+std::string json_string(const std::string& text) {
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') quoted += '\\';
     if (static_cast<unsigned char>(c) < 0x20) continue;
-    escaped += c;
+    quoted += c;
   }
-  return "{\"error\":\"" + escaped + "\"}";
+  return quoted + "\"";
 }
+
+std::string error_json(const std::string& message) { return "{\"error\":" + json_string(message) + "}"; }
 
 int http_status(grpc::StatusCode code) {
   switch (code) {
@@ -193,8 +197,8 @@ void Gateway::routes() {
 
   http.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
     // Never the token itself: only whether the dashboard may change anything.
-    res.set_content(std::string("{\"read_only\":") + (options_.token.empty() ? "true" : "false") + ",\"server\":\"" +
-                        options_.server + "\",\"time_sections\":" + time_sections_json() + "}",
+    res.set_content(std::string("{\"read_only\":") + (options_.token.empty() ? "true" : "false") + ",\"server\":" +
+                        json_string(options_.server) + ",\"time_sections\":" + time_sections_json() + "}",
                     "application/json");
   });
 

@@ -204,6 +204,16 @@ test('without a token, requests that change state are refused with 403', async (
   assert.equal((await getJson(`${base()}/api/jobs`)).jobs.length, before, 'nothing was submitted');
 });
 
+test('/api/info is JSON whatever daemon address the operator gave', async () => {
+  // The gateway dials lazily, so an address that reaches nothing still serves /api/info.
+  const server = 'dns:///no"such\\host:1';
+  const odd = await start(path.join(build, 'web', 'snowpile-web'),
+    ['--listen', '127.0.0.1:0', '--server', server], /http:\/\/[^:]+:(\d+)\//);
+  const info = await getJson(`http://127.0.0.1:${odd.port}/api/info`);
+  assert.equal(info.server, server);
+  assert.equal(info.read_only, true);
+});
+
 test('with a token, only a caller presenting it may change state, and the browser is never sent it', async () => {
   const url = `http://127.0.0.1:${tokenWeb.port}`;
   const spec = JSON.parse(snowpile('run', 'impact', '--print-spec'));
