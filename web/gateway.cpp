@@ -1,5 +1,6 @@
 #include "web/gateway.h"
 
+#include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 #include <grpcpp/grpcpp.h>
 #include <httplib.h>
@@ -28,31 +29,34 @@ std::string to_json(const google::protobuf::Message& message) {
   return out;
 }
 
-// TimeBreakdown's sections in result.proto's order, as its time_section options
-// name them: [{"field": "force_s", "name": "force", "holds": ..., "part_of": ""}, ...],
-// so the dashboard's table and the CLI's come from one place.
-std::string time_sections_json() {
-  std::string out = "[";
+// /api/info's body: whether the dashboard may change anything (never the token
+// itself), the daemon's address, and TimeBreakdown's sections in result.proto's
+// order as their time_section options name them ([{"field": "force_s", "name":
+// "force", "holds": ..., "part_of": ""}, ...]), so that the dashboard's table and
+// the CLI's come from one place. A Struct, so that the printer escapes every string.
+std::string info_json(const GatewayOptions& options) {
+  google::protobuf::Struct info;
+  auto& fields = *info.mutable_fields();
+  fields["read_only"].set_bool_value(options.token.empty());
+  fields["server"].set_string_value(options.server);
+  auto& sections = *fields["time_sections"].mutable_list_value();
   for (const auto& [field, section] : client::time_sections()) {
-    if (out.size() > 1) out += ",";
-    out += "{\"field\":\"" + field->name() + "\"," + to_json(section).substr(1);  // to_json: {"name": ...}
+    auto& row = *sections.add_values()->mutable_struct_value();
+    (void)google::protobuf::util::JsonStringToMessage(to_json(section), &row);
+    (*row.mutable_fields())["field"].set_string_value(field->name());
   }
-  return out + "]";
+  return to_json(info);
 }
 
-// `text` as a JSON string, quoted; control characters, which no message or
-// address needs, are dropped.
-std::string json_string(const std::string& text) {
-  std::string quoted = "\"";
-  for (char c : text) {
-    if (c == '"' || c == '\\') quoted += '\\';
+std::string error_json(const std::string& message) {
+  std::string escaped;
+  for (char c : message) {
+    if (c == '"' || c == '\\') escaped += '\\';
     if (static_cast<unsigned char>(c) < 0x20) continue;
-    quoted += c;
+    escaped += c;
   }
-  return quoted + "\"";
+  return "{\"error\":\"" + escaped + "\"}";
 }
-
-std::string error_json(const std::string& message) { return "{\"error\":" + json_string(message) + "}"; }
 
 int http_status(grpc::StatusCode code) {
   switch (code) {
@@ -196,10 +200,7 @@ void Gateway::routes() {
   });
 
   http.Get("/api/info", [this](const httplib::Request&, httplib::Response& res) {
-    // Never the token itself: only whether the dashboard may change anything.
-    res.set_content(std::string("{\"read_only\":") + (options_.token.empty() ? "true" : "false") + ",\"server\":" +
-                        json_string(options_.server) + ",\"time_sections\":" + time_sections_json() + "}",
-                    "application/json");
+    res.set_content(info_json(options_), "application/json");
   });
 
   http.Get("/api/jobs", [this](const httplib::Request& req, httplib::Response& res) {
