@@ -61,6 +61,10 @@ for ((r = 1; r <= rounds; ++r)); do
       }' | tee -a "$rows"
   done
 done
+if [ ! -s "$rows" ]; then
+  echo "bench_ab.sh: '$filter' picks no benchmark (Google Benchmark's names end in their settings, such as /min_time:2.000)" >&2
+  exit 2
+fi
 python3 - "$rows" "$within" "$@" <<'PY'
 import collections
 import re

@@ -31,6 +31,8 @@ check "the second benchmark against the first" \
 set +e
 bash "$script" -n 1 -k no_such_counter 'BM_ContactLaw/matched:0$' "$tmp/before" "$bench" > "$tmp/counter.txt" 2>&1
 counter_rc=$?
+bash "$script" -n 1 'BM_ContactLaw/matched:0$x' "$tmp/before" "$bench" > "$tmp/none.txt" 2>&1
+none_rc=$?
 bash "$script" 'BM_ContactLaw' "$tmp/before" "$tmp/missing" > "$tmp/missing.txt" 2>&1
 missing_rc=$?
 bash "$script" 'BM_ContactLaw' "$tmp/before" > "$tmp/short.txt" 2>&1
@@ -38,6 +40,8 @@ short_rc=$?
 set -e
 check "a missing build exits 2" test "$missing_rc" -eq 2
 check "naming it" grep -q "$tmp/missing is not an executable" "$tmp/missing.txt"
+check "a filter that picks nothing exits 2" test "$none_rc" -eq 2
+check "saying so" grep -q "picks no benchmark" "$tmp/none.txt"
 check "a counter the rows lack fails" test "$counter_rc" -ne 0
 check "naming the counter" grep -q "has no counter no_such_counter" "$tmp/counter.txt"
 check "one build alone, without -b, exits 2 with the usage" test "$short_rc" -eq 2
