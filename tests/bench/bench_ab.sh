@@ -7,10 +7,11 @@
 # round (median and quartiles). A ratio above 1 is dearer.
 #   tests/bench/bench_ab.sh [-n ROUNDS] [-t MIN_TIME_S] [-c CORE|none] [-k COUNTER] [-b] FILTER BIN [BIN ...]
 #   -k COUNTER  compare that counter of the rows instead of the time; a rate (printed
-#               with /s) is compared as its cost, 1/rate
+#               with /s) is compared as its cost, 1/rate. Google Benchmark divides a
+#               rate by the main thread's CPU time, so compare a team of two by its time
 #   -b          also compare each benchmark FILTER picks against the first it picks,
-#               within each run: one build's 10^5 bed against its 10^3 bed, whatever
-#               the host's spell (docs/performance.md, forty-second round)
+#               within each run: one build's 10^5 bed against its 10^3 bed, seconds
+#               apart (docs/performance.md, forty-second round)
 #   -c none     no pinning (a team of two threads needs both cores)
 #   e.g. tests/bench/bench_ab.sh -n 30 'SettledBed/particles:1000/threads:1/shuffled:0/reorder:0' \
 #          /tmp/dem_bench_before build/tests/bench/dem_bench
@@ -20,7 +21,7 @@
 # rows (round, binary, benchmark, time in the benchmark's unit, the compared value)
 # go to standard output first, then the summary.
 set -euo pipefail
-usage() { sed -n '2,21p' "$0" >&2; exit 2; }
+usage() { sed -n '2,22p' "$0" >&2; exit 2; }
 rounds=20 min_time=0.2 core=1 counter="" within=0
 while getopts "n:t:c:k:bh" opt; do
   case $opt in
