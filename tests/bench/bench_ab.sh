@@ -21,7 +21,7 @@
 # rows (round, binary, benchmark, time in the benchmark's unit, the compared value)
 # go to standard output first, then the summary.
 set -euo pipefail
-usage() { sed -n '2,22p' "$0" >&2; exit 2; }
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1' "$0" >&2; exit 2; }  # the comment above
 rounds=20 min_time=0.2 core=1 counter="" within=0
 while getopts "n:t:c:k:bh" opt; do
   case $opt in
@@ -85,7 +85,12 @@ def cost(text):
     return (1.0 / value if m[3] else value), m[3] is not None
 
 
-def ratio_line(ratios):
+def against(these, base):
+    """The runs' costs over the base's of the same round: median and quartiles, or
+    None with fewer than two rounds in common."""
+    ratios = [these[r][0] / base[r][0] for r in these if r in base]
+    if len(ratios) < 2:
+        return None
     q = statistics.quantiles(ratios, n=4)
     return f"median {q[1]:.4f} (quartiles {q[0]:.4f}, {q[2]:.4f})"
 
@@ -108,18 +113,16 @@ for name in order:
             continue
         best = [v for _, v in sorted(these.values())[:8]]
         line = f"  {path}: {len(these)} runs, {'best' if is_rate else 'fastest'} {' '.join(best)}"
-        if b > 0:
-            ratios = sorted(these[r][0] / base[r][0] for r in these if r in base)
-            if len(ratios) >= 2:
-                line += f"; against the first, round by round: {ratio_line(ratios)}"
+        summary = against(these, base) if b > 0 else None
+        if summary:
+            line += f"; against the first, round by round: {summary}"
         print(line)
 if within and len(order) > 1:
     print(f"\nagainst {order[0]}, run by run")
     for b, path in enumerate(bins):
         first = runs.get((order[0], b), {})
         for name in order[1:]:
-            these = runs.get((name, b), {})
-            ratios = sorted(these[r][0] / first[r][0] for r in these if r in first)
-            if len(ratios) >= 2:
-                print(f"  {path}: {name}: {ratio_line(ratios)}")
+            summary = against(runs.get((name, b), {}), first)
+            if summary:
+                print(f"  {path}: {name}: {summary}")
 PY
