@@ -74,10 +74,11 @@ set_tests_properties(FuzzSpec PROPERTIES LABELS fuzz TIMEOUT 900)
 # The speed-against-error report's tables and plots (tests/bench/speed_vs_error.py).
 add_test(NAME SpeedVsError.TablesAndPlots COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/speed_vs_error_test.py)
 set_tests_properties(SpeedVsError.TablesAndPlots PROPERTIES LABELS unit TIMEOUT 60)
-# The whole thesis run's summary, projection and plot (tests/bench/thesis_run.py).
+# The A/B timing script's rows, summaries and refusals (tests/bench/bench_ab.sh; times not checked).
 add_test(NAME BenchAb.SummarisesBuildsInTurn COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/unit/bench_ab_test.sh
          $<TARGET_FILE:dem_bench>)
 set_tests_properties(BenchAb.SummarisesBuildsInTurn PROPERTIES LABELS unit TIMEOUT 60)
+# The whole thesis run's summary, projection and plot (tests/bench/thesis_run.py).
 add_test(NAME ThesisRun.SummaryAndProjection COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/thesis_run_test.py)
 set_tests_properties(ThesisRun.SummaryAndProjection PROPERTIES LABELS unit TIMEOUT 60)
 add_test(NAME DeployUnits COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/integration/deploy_units_test.sh
