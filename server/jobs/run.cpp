@@ -108,7 +108,11 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     r->set_fit_slope(o.angle.fit_slope);
     r->set_fit_inner_radius_m(o.angle.inner_radius_m);
     r->set_fit_outer_radius_m(o.angle.outer_radius_m);
-    r->set_stop_reason(o.stop == dem::ReposeStop::kStoppedGrowing ? v1::STOP_PILE_STOPPED_GROWING : v1::STOP_MAX_TIME);
+    switch (o.stop) {
+      case dem::ReposeStop::kStoppedGrowing: r->set_stop_reason(v1::STOP_PILE_STOPPED_GROWING); break;
+      case dem::ReposeStop::kMaxTime: r->set_stop_reason(v1::STOP_MAX_TIME); break;
+      case dem::ReposeStop::kReachedHopper: r->set_stop_reason(v1::STOP_PILE_REACHED_HOPPER); break;
+    }
     r->set_pour_time_s(o.pour_time_s);
     r->set_particles_file(o.particles_file);
     r->set_flank_method(o.angle.method == dem::FlankMethod::kRadialBins ? "radial_bins" : "height_bins");
@@ -120,11 +124,8 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     result.mutable_stats()->set_resumed_from_s(o.resumed_from_s);
     result.mutable_stats()->set_checkpoints_written(o.checkpoints_written);
     result.mutable_stats()->set_large_steps(o.large_steps);
-    double r_min = 1e300, r_max = 0.0;
-    for (const auto& type : scene.types) {
-      r_min = std::min(r_min, type.radius_m);
-      r_max = std::max(r_max, type.radius_m);
-    }
+    double r_min = 1e300;
+    for (const auto& type : scene.types) r_min = std::min(r_min, type.radius_m);
     add_report(result, t.particle_material().name(), t.particle_material().name(), scene.sim.contact, scene.particle,
                scene.particle, scene.particle_particle, 0.5 * r_min, t.contact().tabor_separation_m());
     add_report(result, t.particle_material().name(), t.wall_material().name(), scene.sim.contact, scene.particle,
@@ -132,10 +133,7 @@ v1::JobResult run_job(const v1::JobSpec& spec, const dem::RunControl& control, c
     if (o.stop == dem::ReposeStop::kMaxTime) {
       result.add_warnings("the pile was still growing at repose.stop.max_time_s; its angle may not be final");
     }
-    // A pile whose top is within a grain of the hopper's outlet fills the space under it:
-    // the last grains land on its top, not its flank, and the fit reads a column's side
-    // (the whole thesis preset at full stiffness ends 30.3 mm high under a 30 mm fall).
-    if (o.pile_height_m >= t.fall_height_m() - 2.0 * r_max) {
+    if (o.reached_hopper) {
       std::ostringstream w;
       w << "the pile reached the hopper: its top at " << o.pile_height_m << " m is within a grain of repose.fall_height_m = "
         << t.fall_height_m() << " m, so its angle is a column's side, not a slope of repose";

@@ -385,6 +385,7 @@ void repose_defaults(v1::ReposeScene& t) {
   if (!stop.has_mass_change_fraction()) stop.set_mass_change_fraction(0.02);
   if (!stop.has_settle_time_s()) stop.set_settle_time_s(0.1);
   if (!stop.has_settle_speed_m_s()) stop.set_settle_speed_m_s(1e-3);
+  if (!stop.has_stop_at_hopper()) stop.set_stop_at_hopper(true);
   auto& m = *t.mutable_measurement();
   if (!m.has_sectors()) m.set_sectors(8);
   if (!m.has_inner_fraction()) m.set_inner_fraction(0.2);
@@ -708,6 +709,7 @@ dem::ReposeSceneConfig to_repose_scene(const v1::JobSpec& spec, TimeStepPlan* pl
   c.mass_change_fraction = t.stop().mass_change_fraction();
   c.settle_time_s = t.stop().settle_time_s();
   c.settle_speed_m_s = t.stop().settle_speed_m_s();
+  c.stop_at_hopper = t.stop().stop_at_hopper();
   c.measure.method = t.measurement().method() == v1::FLANK_RADIAL_BINS ? dem::FlankMethod::kRadialBins
                                                                        : dem::FlankMethod::kHeightBins;
   c.measure.low_fraction = t.measurement().low_fraction();

@@ -15,6 +15,10 @@
 
 namespace snowpile::dem {
 
+bool pile_reached_hopper(double pile_height_m, double fall_height_m, double max_radius_m) {
+  return pile_height_m >= fall_height_m - 2.0 * max_radius_m;
+}
+
 std::vector<PileSphere> resting_pile(const Simulation& sim, double platform_radius_m, double resting_speed_m_s,
                                      double* pile_mass_kg, size_t* bodies) {
   const auto& b = sim.bodies();
@@ -173,6 +177,13 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   auto last_checkpoint = std::chrono::steady_clock::now();
   const double small_step_s = config.sim.time_step_s;
   const bool adaptive = config.large_time_step_s > small_step_s;
+  // Ten looks a mass window for a pile at the hopper: one a window (0.1 s) could
+  // find the thesis scene's 1.3·10^6 of its dearest steps late, and a look (the
+  // resting pile's contact chain) costs a third of a step (callgrind, quick's pour:
+  // 0.02% of the run; docs/performance.md, forty-third round). Derived from the
+  // time, so a resumed run looks when the uninterrupted one would.
+  const double hopper_check_interval_s = 0.1 * config.mass_window_s;
+  double next_hopper_check = (std::floor(sim.time_s() / hopper_check_interval_s) + 1.0) * hopper_check_interval_s;
 
   while (sim.time_s() < config.max_time_s) {
     if (pouring && sim.time_s() >= next_insert) {
@@ -206,6 +217,17 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     if (t >= next_frame) {
       write_frame();
       next_frame += config.frame_interval_s;
+    }
+    if (pouring && config.stop_at_hopper && t >= next_hopper_check) {
+      next_hopper_check += hopper_check_interval_s;
+      // A column under the outlet: the rest of the pour lands on its top and cannot
+      // change its side, and with the most grains present those are the dearest
+      // steps of the run. Measured as it stands, without the settling a slope gets.
+      const auto pile = resting_pile(sim, r_platform, config.resting_speed_m_s);
+      if (pile_reached_hopper(pile_height_m(pile), config.fall_height_m, hopper.max_radius_m())) {
+        out.stop = ReposeStop::kReachedHopper;
+        break;
+      }
     }
     if (t >= next_mass_check) {
       next_mass_check += config.mass_window_s;
@@ -262,6 +284,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   const auto pile = resting_pile(sim, r_platform, config.resting_speed_m_s, &out.pile_mass_kg, &out.pile_particle_count);
   out.angle = angle_of_repose(pile, measure);
   out.pile_height_m = pile_height_m(pile);
+  out.reached_hopper = pile_reached_hopper(out.pile_height_m, config.fall_height_m, hopper.max_radius_m());
   out.density = bulk_density(pile, config.particle.density_kg_m3, measure);
   out.profile = surface_profile(pile, measure);
   out.stats = sim.stats();

@@ -34,6 +34,8 @@ struct ReposeSceneConfig {
   double mass_change_fraction = 0.02;
   double settle_time_s = 0.1;
   double settle_speed_m_s = 1e-3;
+  /// End the pour once the resting pile reaches the hopper (pile_reached_hopper).
+  bool stop_at_hopper = true;
   PileMeasureParams measure;
   double resting_speed_m_s = 0.05;
   uint64_t seed = 1;
@@ -51,13 +53,20 @@ struct ReposeSceneConfig {
   std::vector<PileSphere> initial_pile;
 };
 
-enum class ReposeStop { kStoppedGrowing, kMaxTime };
+enum class ReposeStop { kStoppedGrowing, kMaxTime, kReachedHopper };
+
+/// Whether a pile this high fills the space under the hopper: its top within a
+/// grain diameter (the largest type's) of the outlet at fall_height_m. The grains
+/// then land on its top, not its flank, and its angle is a column's side (the whole
+/// thesis preset at full stiffness ended 30.3 mm high under a 30 mm fall).
+bool pile_reached_hopper(double pile_height_m, double fall_height_m, double max_radius_m);
 
 struct ReposeOutcome {
   AngleOfRepose angle;
   double pile_mass_kg = 0.0;
   size_t pile_particle_count = 0;
   double pile_height_m = 0.0;
+  bool reached_hopper = false;  // pile_reached_hopper, of the pile measured at the end
   BulkDensity density;
   std::vector<std::pair<double, double>> profile;
   ReposeStop stop = ReposeStop::kMaxTime;
