@@ -62,17 +62,18 @@ struct TempDir {
   ~TempDir() { std::filesystem::remove_all(path); }
 };
 
-// Stops `spec` (a pour of 0.2-0.3 s) at 0.1 s with a checkpoint, resumes it, and
-// expects the uninterrupted run's result to the bit.
+// Stops `spec` (a pour of 0.2-0.3 s) at `cancel_at_s` with a checkpoint, resumes it,
+// and expects the uninterrupted run's result to the bit.
 // The uninterrupted run's result goes to `reference_out` where one is given.
-void expect_resumed_run_matches_uninterrupted(const v1::JobSpec& spec, v1::JobResult* reference_out = nullptr) {
+void expect_resumed_run_matches_uninterrupted(const v1::JobSpec& spec, v1::JobResult* reference_out = nullptr,
+                                              double cancel_at_s = 0.1) {
   const auto reference = jobs::run_job(spec);
   if (reference_out) *reference_out = reference;
   ASSERT_GT(reference.repose().pile_particle_count(), 20u) << "the test needs a pile";
 
   TempDir dir;
   std::atomic<bool> cancel{false};
-  StopAt stop(0.1, cancel);
+  StopAt stop(cancel_at_s, cancel);
   dem::RunControl control;
   control.cancel = &cancel;
   control.observer = &stop;
@@ -100,8 +101,8 @@ void expect_resumed_run_matches_uninterrupted(const v1::JobSpec& spec, v1::JobRe
   EXPECT_GT(static_cast<double>(first.report.steps) / first.report.steps_per_s, 2.0 * first.since_start_s)
       << first.report.steps << " steps at " << first.report.steps_per_s << " steps/s, " << first.since_start_s
       << " s after the resumed run was called";
-  EXPECT_GE(resumed.stats().resumed_from_s(), 0.09);
-  EXPECT_LT(resumed.stats().resumed_from_s(), 0.2);
+  EXPECT_GE(resumed.stats().resumed_from_s(), 0.9 * cancel_at_s);
+  EXPECT_LT(resumed.stats().resumed_from_s(), 2.0 * cancel_at_s);
   EXPECT_EQ(reference.stats().resumed_from_s(), -1.0);
   // Bit for bit: the same steps, the same grains, the same metrics.
   EXPECT_EQ(resumed.stats().steps(), reference.stats().steps());
@@ -128,6 +129,27 @@ TEST(Checkpoint, APourOnTwoThreadsResumesToTheUninterruptedResultAcrossTheTeamsS
   expect_resumed_run_matches_uninterrupted(quick_pour(0.3, 2), &two);
   // Had the team never taken a step, the pour would be one thread's to the bit.
   EXPECT_NE(two.repose().angle_of_repose_deg(), jobs::run_job(quick_pour(0.3, 1)).repose().angle_of_repose_deg());
+}
+
+TEST(Checkpoint, AColumnResumedStopsAtTheHopperOnTheSameStep) {
+  // repose.stop.stop_at_hopper looks at the pile every tenth of a mass window, at
+  // times taken from the simulated time rather than kept in the checkpoint: the
+  // resumed run stops at the hopper on the uninterrupted run's step, with its pile.
+  // The column of Repose.APileThatReachesTheHopperIsReportedAsAColumn, which stops
+  // at 0.095 s, cancelled at 0.04 s.
+  const auto spec = jobs::canonicalize(jobs::parse_spec_json(R"({
+    "seed": 7,
+    "repose": {
+      "fall_height_m": 0.004, "platform_diameter_m": 0.003, "hopper_side_m": 0.003,
+      "particle_types": [ { "radius_m": 200e-6, "creation_rate_per_s": 6000 } ],
+      "interactions": [ { "work_of_adhesion_j_m2": 0.872 } ],
+      "numerics": { "youngs_modulus_scale": 0.001, "max_overlap_ratio": 0.1, "threads": 1 },
+      "stop": { "max_time_s": 0.3, "mass_window_s": 0.05, "settle_time_s": 0.05 }
+    }
+  })"));
+  v1::JobResult reference;
+  expect_resumed_run_matches_uninterrupted(spec, &reference, 0.04);
+  EXPECT_EQ(reference.repose().stop_reason(), v1::STOP_PILE_REACHED_HOPPER);
 }
 
 TEST(Checkpoint, RollingSpringsResumeAsTheyWere) {
