@@ -27,6 +27,10 @@ std::string progress_words(const dem::Progress& p) {
   if (p.pile_mass_kg > 0.0) {
     std::snprintf(text, sizeof text, "  pile %.3g g", p.pile_mass_kg * 1e3);
     out += text;
+    if (p.pile_height_m > 0.0) {
+      std::snprintf(text, sizeof text, ", %.3g mm high", p.pile_height_m * 1e3);
+      out += text;
+    }
   }
   std::snprintf(text, sizeof text, "  %.3g steps/s", p.steps_per_s);
   return out + text;

@@ -66,6 +66,7 @@ dem::Progress from_proto(const v1::JobProgress& in) {
   p.frozen_particles = static_cast<uint32_t>(in.frozen_particles());
   p.steps = in.steps();
   p.pile_mass_kg = in.pile_mass_kg();
+  p.pile_height_m = in.pile_height_m();
   p.steps_per_s = in.steps_per_s();
   return p;
 }

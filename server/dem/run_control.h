@@ -15,6 +15,7 @@ struct Progress {
   uint32_t particles = 0;
   uint32_t frozen_particles = 0;  // of `particles`: frozen (section 3.5.2), left out until disturbed
   double pile_mass_kg = 0.0;
+  double pile_height_m = 0.0;  // the resting pile's top above the platform, at the scene's last look
   double steps_per_s = 0.0;
   double fraction = 0.0;  // 0..1, the scene's best estimate
 };

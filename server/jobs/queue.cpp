@@ -200,7 +200,8 @@ class StoreObserver : public dem::ProgressObserver {
                                .steps_per_s = p.steps_per_s,
                                .particles = static_cast<int64_t>(p.particles),
                                .frozen_particles = static_cast<int64_t>(p.frozen_particles),
-                               .steps = static_cast<int64_t>(p.steps)});
+                               .steps = static_cast<int64_t>(p.steps),
+                               .pile_height_m = p.pile_height_m});
   }
 };
 

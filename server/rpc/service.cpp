@@ -36,6 +36,7 @@ void fill_progress(v1::JobProgress* out, const ProgressLike& p) {
   out->set_fraction(p.fraction);
   out->set_particles(static_cast<uint64_t>(p.particles));
   out->set_pile_mass_kg(p.pile_mass_kg);
+  out->set_pile_height_m(p.pile_height_m);
   out->set_steps_per_s(p.steps_per_s);
   out->set_frozen_particles(static_cast<uint64_t>(p.frozen_particles));
   out->set_steps(static_cast<uint64_t>(p.steps));

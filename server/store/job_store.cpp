@@ -80,6 +80,11 @@ ALTER TABLE progress_history ADD COLUMN frozen_particles INTEGER NOT NULL DEFAUL
 ALTER TABLE progress ADD COLUMN steps INTEGER NOT NULL DEFAULT 0;
 ALTER TABLE progress_history ADD COLUMN steps INTEGER NOT NULL DEFAULT 0;
 )sql",
+    // v5: the resting pile's height, so that a pour shows how near its hopper it stands.
+    R"sql(
+ALTER TABLE progress ADD COLUMN pile_height_m REAL NOT NULL DEFAULT 0;
+ALTER TABLE progress_history ADD COLUMN pile_height_m REAL NOT NULL DEFAULT 0;
+)sql",
 };
 
 void bind_optional(Statement& s, int index, const std::optional<double>& v) {
@@ -117,7 +122,8 @@ JobRecord read_job(const Statement& s) {
 // The columns of `progress` and `progress_history` in the order read_progress
 // reads them and save_progress binds them (from ?2).
 const std::string kProgressColumns =
-    "simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles, steps";
+    "simulated_time_s, fraction, particles, pile_mass_kg, steps_per_s, updated_at, frozen_particles, steps, "
+    "pile_height_m";
 
 ProgressRecord read_progress(const Statement& s) {
   ProgressRecord p;
@@ -129,6 +135,7 @@ ProgressRecord read_progress(const Statement& s) {
   p.updated_at = s.column_double(5);
   p.frozen_particles = s.column_int(6);
   p.steps = s.column_int(7);
+  p.pile_height_m = s.column_double(8);
   return p;
 }
 
@@ -287,7 +294,7 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
   db_.transaction([&] {
     for (const char* table : {"progress", "progress_history"}) {
       const std::string verb = std::string(table) == "progress" ? "INSERT OR REPLACE" : "INSERT";
-      db_.prepare(verb + " INTO " + table + "(job_id, " + kProgressColumns + ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)")
+      db_.prepare(verb + " INTO " + table + "(job_id, " + kProgressColumns + ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)")
           .bind(1, id)
           .bind(2, p.simulated_time_s)
           .bind(3, p.fraction)
@@ -297,6 +304,7 @@ void JobStore::save_progress(int64_t id, const ProgressRecord& p) {
           .bind(7, at)
           .bind(8, p.frozen_particles)
           .bind(9, p.steps)
+          .bind(10, p.pile_height_m)
           .run();
     }
   });

@@ -44,6 +44,7 @@ struct ProgressRecord {
   double updated_at = 0.0;
   int64_t frozen_particles = 0;
   int64_t steps = 0;  // of the job so far, those before a resume included
+  double pile_height_m = 0.0;
 };
 
 struct JobFilter {
@@ -56,7 +57,7 @@ struct JobFilter {
 
 class JobStore {
  public:
-  static constexpr int kSchemaVersion = 4;
+  static constexpr int kSchemaVersion = 5;
 
   /// Opens the store and brings its schema up to kSchemaVersion.
   explicit JobStore(const std::string& path);

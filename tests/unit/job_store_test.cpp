@@ -112,7 +112,8 @@ TEST_F(TempDb, AVersionOneDatabaseIsMigratedKeepingItsJobs) {
     // As a version-1 build left it: no progress history yet, no frozen count, no steps.
     snowpile::store::Database db(path());
     db.exec("DROP TABLE progress_history; ALTER TABLE progress DROP COLUMN frozen_particles; "
-            "ALTER TABLE progress DROP COLUMN steps; UPDATE schema_version SET version = 1");
+            "ALTER TABLE progress DROP COLUMN steps; ALTER TABLE progress DROP COLUMN pile_height_m; "
+            "UPDATE schema_version SET version = 1");
   }
   JobStore store(path());
   EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
@@ -129,10 +130,11 @@ TEST_F(TempDb, AVersionTwoDatabaseKeepsItsProgressWithNoneFrozen) {
     store.save_progress(id, {0.3, 0.2, 1e-4, 500, 9000, 0.0});
   }
   {
-    // As a version-2 build left it: its progress rows without a frozen count or steps.
+    // As a version-2 build left it: its progress rows without a frozen count, steps or height.
     snowpile::store::Database db(path());
     db.exec("ALTER TABLE progress DROP COLUMN frozen_particles; ALTER TABLE progress DROP COLUMN steps; "
             "ALTER TABLE progress_history DROP COLUMN frozen_particles; ALTER TABLE progress_history DROP COLUMN steps; "
+            "ALTER TABLE progress DROP COLUMN pile_height_m; ALTER TABLE progress_history DROP COLUMN pile_height_m; "
             "UPDATE schema_version SET version = 2");
   }
   JobStore store(path());
@@ -158,6 +160,7 @@ TEST_F(TempDb, AVersionThreeDatabaseKeepsItsProgressAndCountsStepsFromItsNextSam
     // As a version-3 build left it (the whole thesis run's database): no step count.
     snowpile::store::Database db(path());
     db.exec("ALTER TABLE progress DROP COLUMN steps; ALTER TABLE progress_history DROP COLUMN steps; "
+            "ALTER TABLE progress DROP COLUMN pile_height_m; ALTER TABLE progress_history DROP COLUMN pile_height_m; "
             "UPDATE schema_version SET version = 3");
   }
   JobStore store(path());
@@ -170,6 +173,34 @@ TEST_F(TempDb, AVersionThreeDatabaseKeepsItsProgressAndCountsStepsFromItsNextSam
   store.save_progress(id, {0.51, 0.34, 3.7e-3, 350, 28600, 0.0, /*frozen_particles=*/171, /*steps=*/6710526});
   EXPECT_EQ(store.progress(id)->steps, 6710526);
   EXPECT_EQ(store.progress_history(id).back().steps, 6710526);
+  EXPECT_TRUE(store.integrity_ok());
+}
+
+TEST_F(TempDb, AVersionFourDatabaseKeepsItsProgressAndGivesHeightsFromItsNextSample) {
+  int64_t id = 0;
+  {
+    JobStore store(path());
+    id = store.insert_job(job("repose", "old"));
+    store.save_progress(id, {0.5, 0.33, 3.7e-3, 350, 28500, 0.0, /*frozen_particles=*/170, /*steps=*/6578947});
+  }
+  {
+    // As a version-4 build left it: no pile height.
+    snowpile::store::Database db(path());
+    db.exec("ALTER TABLE progress DROP COLUMN pile_height_m; ALTER TABLE progress_history DROP COLUMN pile_height_m; "
+            "UPDATE schema_version SET version = 4");
+  }
+  JobStore store(path());
+  EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
+  ASSERT_TRUE(store.progress(id).has_value());
+  EXPECT_EQ(store.progress(id)->steps, 6578947);
+  EXPECT_EQ(store.progress(id)->pile_height_m, 0.0);
+  store.save_progress(id, {0.51, 0.34, 3.8e-3, 350, 28600, 0.0, /*frozen_particles=*/171, /*steps=*/6710526,
+                           /*pile_height_m=*/0.0292});
+  EXPECT_DOUBLE_EQ(store.progress(id)->pile_height_m, 0.0292);
+  const auto history = store.progress_history(id);
+  ASSERT_EQ(history.size(), 2u);
+  EXPECT_EQ(history[0].pile_height_m, 0.0);
+  EXPECT_DOUBLE_EQ(history[1].pile_height_m, 0.0292);
   EXPECT_TRUE(store.integrity_ok());
 }
 

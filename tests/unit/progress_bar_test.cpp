@@ -15,6 +15,7 @@ dem::Progress report(double fraction) {
   p.particles = 23815;
   p.frozen_particles = 165;
   p.pile_mass_kg = 2.6e-3;
+  p.pile_height_m = 0.0293;
   p.steps_per_s = 480;
   return p;
 }
@@ -26,7 +27,7 @@ TEST(ProgressBar, TheEtaIsTheWallTimeTheFractionStillNeedsAtItsPaceSinceTheFirst
   EXPECT_NE(text.find("ETA 60s"), std::string::npos) << text;
   EXPECT_NE(text.find(" 40.0%"), std::string::npos) << text;
   EXPECT_NE(text.find("23815 particles (165 frozen)"), std::string::npos) << text;
-  EXPECT_NE(text.find("pile 2.6 g"), std::string::npos) << text;
+  EXPECT_NE(text.find("pile 2.6 g, 29.3 mm high"), std::string::npos) << text;
   EXPECT_EQ(text.find("steps  "), std::string::npos) << "no step count was reported: " << text;
   // Hours read as hours: 0.1 in an hour leaves 0.5 for five more.
   EXPECT_NE(ProgressBar::line(report(0.5), 3600.0, 0.4).find("ETA 5.0h"), std::string::npos);

@@ -146,6 +146,9 @@ test('the job page shows the profile chart and the angle', async () => {
   const words = await page.textContent('#job-progress-text');
   const count = (n) => Number(n).toLocaleString('en');
   assert.match(words, new RegExp(`t = [0-9.]+ s · ${count(job.progress.steps)} steps · ${count(job.progress.particles)} particles`));
+  // And the pile's height, which says how near its hopper a column stands.
+  assert.ok(job.progress.pile_height_m > 0, `the stored progress has the pile's height: ${JSON.stringify(job.progress)}`);
+  assert.match(words, / · pile [0-9.e+-]+ g, [0-9.]+ mm high$/);
   const angleText = await page.textContent('#angle');
   assert.equal(angleText, `${repose.angle_of_repose_deg.toFixed(1)} ± ${repose.angle_of_repose_std_deg.toFixed(1)}°`);
   assert.equal(await page.locator('#profile-chart .profile-points circle').count(), repose.profile.length);

@@ -48,7 +48,8 @@ function progressBar(fraction) {
   fill.style.width = `${(f * 100).toFixed(1)}%`;
   return h('div', { class: 'bar', role: 'progressbar', 'aria-valuemin': '0', 'aria-valuemax': '1', 'aria-valuenow': f.toFixed(4) }, fill);
 }
-// How far a job has got, in words: simulated time, steps, particles (how many frozen), pile mass.
+// How far a job has got, in words: simulated time, steps, particles (how many frozen), the pile's
+// mass and height (the height says how near the hopper a column stands).
 function progressText(p) {
   if (!p || !p.simulated_time_s) return '';
   const parts = [`t = ${fmt(p.simulated_time_s, 3)} s`];
@@ -56,7 +57,7 @@ function progressText(p) {
   let particles = `${Number(p.particles || 0).toLocaleString('en')} particles`;
   if (Number(p.frozen_particles || 0) > 0) particles += ` (${Number(p.frozen_particles).toLocaleString('en')} frozen)`;
   parts.push(particles);
-  if (p.pile_mass_kg) parts.push(`pile ${fmt(p.pile_mass_kg * 1e3, 3)} g`);
+  if (p.pile_mass_kg) parts.push(`pile ${fmt(p.pile_mass_kg * 1e3, 3)} g` + (p.pile_height_m ? `, ${fmt(p.pile_height_m * 1e3, 3)} mm high` : ''));
   return ` ${parts.join(' · ')}`;
 }
 // The job page's live part: the bar and the words beside it.

@@ -136,7 +136,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   double next_insert = 0.0, next_removal = config.removal_interval_s, next_mass_check = config.mass_window_s;
   double next_frame = config.frame_interval_s > 0.0 && !config.output_dir.empty() ? 0.0 : 1e300;
   double settle_end = 1e300;
-  double last_mass = 0.0, pile_mass = 0.0;
+  double last_mass = 0.0, pile_mass = 0.0, pile_height = 0.0;
   int quiet_windows = 0;
   double earlier_wall_time_s = 0.0;
   out.stop = ReposeStop::kMaxTime;
@@ -145,7 +145,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   // list for saving and loading.
   auto pour_state = [&](auto& archive) {
     archive(pouring, next_insert, next_removal, next_mass_check, next_frame, settle_end, last_mass, pile_mass,
-            quiet_windows, out.first_arrival_time_s, out.first_arrival_speed_m_s, out.first_arrival_radius_m,
+            pile_height, quiet_windows, out.first_arrival_time_s, out.first_arrival_speed_m_s, out.first_arrival_radius_m,
             out.deleted, out.pour_time_s, out.large_steps, frames);
   };
   auto save = [&] {
@@ -223,15 +223,15 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       // A column under the outlet: the rest of the pour lands on its top and cannot
       // change its side, and with the most grains present those are the dearest
       // steps of the run. Measured as it stands, without the settling a slope gets.
-      const auto pile = resting_pile(sim, r_platform, config.resting_speed_m_s);
-      if (pile_reached_hopper(pile_height_m(pile), config.fall_height_m, hopper.max_radius_m())) {
+      pile_height = pile_height_m(resting_pile(sim, r_platform, config.resting_speed_m_s));
+      if (pile_reached_hopper(pile_height, config.fall_height_m, hopper.max_radius_m())) {
         out.stop = ReposeStop::kReachedHopper;
         break;
       }
     }
     if (t >= next_mass_check) {
       next_mass_check += config.mass_window_s;
-      resting_pile(sim, r_platform, config.resting_speed_m_s, &pile_mass);
+      pile_height = pile_height_m(resting_pile(sim, r_platform, config.resting_speed_m_s, &pile_mass));
       // Stopped growing: less than the set fraction gained over two windows in a
       // row (one quiet window happens while a small pile is still filling).
       const bool quiet = last_mass > 0.0 && pile_mass - last_mass < config.mass_change_fraction * pile_mass;
@@ -264,7 +264,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     }
     const double fraction = pouring ? 0.9 * t / config.max_time_s
                                     : 0.9 + 0.1 * std::min(1.0, (t - out.pour_time_s) / config.settle_time_s);
-    loop.after_step(fraction, pile_mass);
+    loop.after_step(fraction, pile_mass, pile_height);
     if (!control.checkpoint_path.empty() && (sim.stats().steps & 255u) == 0 &&
         std::chrono::duration<double>(std::chrono::steady_clock::now() - last_checkpoint).count() >=
             control.checkpoint_interval_s) {
@@ -301,7 +301,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   }
   out.wall_time_s = earlier_wall_time_s + loop.wall_time_s();
   out.time_breakdown = loop.time_breakdown();
-  loop.report(1.0, out.pile_mass_kg);
+  loop.report(1.0, out.pile_mass_kg, out.pile_height_m);
   return out;
 }
 

@@ -32,7 +32,7 @@ class StepLoop {
   }
 
   /// Call after every step. Throws Cancelled when the token is set.
-  void after_step(double fraction, double pile_mass_kg = 0.0) {
+  void after_step(double fraction, double pile_mass_kg = 0.0, double pile_height_m = 0.0) {
     // The time between two calls is a step and the scene's work around it.
     const auto now = Clock::now();
     loop_s_ += std::chrono::duration<double>(now - step_mark_).count();
@@ -42,10 +42,10 @@ class StepLoop {
     if (!control_.observer) return;
     if (std::chrono::duration<double>(now - last_).count() < control_.report_interval_s) return;
     last_ = now;
-    report(fraction, pile_mass_kg);
+    report(fraction, pile_mass_kg, pile_height_m);
   }
 
-  void report(double fraction, double pile_mass_kg = 0.0) {
+  void report(double fraction, double pile_mass_kg = 0.0, double pile_height_m = 0.0) {
     if (!control_.observer) return;
     const double rate_elapsed_s = std::chrono::duration<double>(Clock::now() - rate_start_).count();
     Progress p;
@@ -55,6 +55,7 @@ class StepLoop {
     p.particles = static_cast<uint32_t>(sim_.bodies().size());
     p.frozen_particles = static_cast<uint32_t>(sim_.frozen_count());
     p.pile_mass_kg = pile_mass_kg;
+    p.pile_height_m = pile_height_m;
     p.steps_per_s = rate_elapsed_s > 0.0 ? static_cast<double>(p.steps - rate_start_steps_) / rate_elapsed_s : 0.0;
     p.fraction = fraction;
     control_.observer->on_progress(p);
