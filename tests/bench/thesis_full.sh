@@ -8,8 +8,9 @@
 #
 # DIR (default ~/thesis-run) holds the daemon's database, its checkpoint, a copy of the
 # binaries it started with (so a rebuild of build/ cannot change a run half way) and
-# progress.log: a line a minute with the unix time, the job's state, simulated time and
-# particles, the daemon's CPU seconds, the machine's busy CPU seconds and the load.
+# progress.log: a line a minute with the unix time, the job's state, simulated time,
+# particles and the pile's height, the daemon's CPU seconds, the machine's busy CPU
+# seconds and the load.
 # The daemon runs under `nice -n 19` (its autogroup too), so other work on the machine
 # goes first. The summary states the wall time of each daemon, the CPU time (half of it:
 # what two busy threads would have needed on an otherwise idle machine), what other work
@@ -94,7 +95,8 @@ while true; do
 import json, sys
 d = json.load(sys.stdin)
 p = d.get('progress', {})
-print(d['state'], p.get('simulated_time_s'), p.get('particles'))" 2>/dev/null || echo "UNREACHABLE None None")
+print(d['state'], p.get('simulated_time_s'), p.get('particles'), 'height=%s' % p.get('pile_height_m', 0))" \
+    2>/dev/null || echo "UNREACHABLE None None")
   # The machine's busy CPU seconds so far (/proc/stat: all but idle and iowait),
   # so the summary can tell what other work took while the run went on.
   busy=$(awk -v t="$tck" '/^cpu /{print ($2 + $3 + $4 + $7 + $8 + $9) / t}' /proc/stat)

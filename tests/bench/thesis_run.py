@@ -2,7 +2,8 @@
 """What the whole thesis run (tests/bench/thesis_full.sh) has cost so far, what it
 will cost to its end, and a plot of its cost as the pile grows, read from the
 run's progress.log (a line a minute: unix time, state, simulated time, particles,
-the daemon's CPU seconds, the machine's busy CPU seconds, the daemon's pid).
+the pile's height, the daemon's CPU seconds, the machine's busy CPU seconds, the
+daemon's pid).
 
     tests/bench/thesis_run.py DIR/progress.log [--end-s 1.5] [--plot FILE.svg]
 
@@ -31,8 +32,9 @@ QUIET_SHARE = 1.9
 
 
 def read_log(path):
-    """Each usable line as a dict: t (unix s), sim (s), particles, cpu (the daemon's
-    CPU s), busy (the machine's busy CPU s, None in the first logs), pid."""
+    """Each usable line as a dict: t (unix s), state, sim (s), particles, height (the
+    pile's, m; None in logs before the forty-third round), cpu (the daemon's CPU s),
+    busy (the machine's busy CPU s, None in the first logs), pid."""
     rows = []
     with open(path) as handle:
         lines = handle.read().splitlines()
@@ -42,7 +44,8 @@ def read_log(path):
         pid, cpu = fields.get("pid", ""), fields.get("cpu", "NA")
         if not pid or cpu == "NA" or len(f) < 4 or f[2] == "None":
             continue
-        rows.append({"t": float(f[0]), "sim": float(f[2]), "particles": int(f[3]), "cpu": float(cpu),
+        rows.append({"t": float(f[0]), "state": f[1], "sim": float(f[2]), "particles": int(f[3]),
+                     "height": float(fields["height"]) if "height" in fields else None, "cpu": float(cpu),
                      "busy": float(fields["busy"]) if "busy" in fields else None, "pid": pid})
     return rows
 
@@ -106,8 +109,9 @@ def project(span_list, now_s, end_s, fit_span_s=0.3):
 
 
 def finished(rows, end_s):
-    """Whether the log's last line is at the run's stop: nothing is left to project."""
-    return rows[-1]["sim"] >= end_s
+    """Whether the log's last line is at the run's stop, end_s or an earlier one (a
+    column that reached the hopper ends the pour there): nothing is left to project."""
+    return rows[-1]["state"] == "SUCCEEDED" or rows[-1]["sim"] >= end_s
 
 
 def summary_lines(rows, end_s, fit_span_s):
@@ -127,6 +131,8 @@ def summary_lines(rows, end_s, fit_span_s):
     out.append(f"other work on the machine meanwhile: {other / 3600:.2f} CPU h; "
                f"the run alone: between {max(wall - other, 0.0) / 3600:.2f} and {wall / 3600:.2f} h")
     now = rows[-1]
+    if now["height"] is not None:
+        out.append(f"pile: {now['height'] * 1e3:.2f} mm high at {now['sim']:.4f} s (the hopper stands at the fall height)")
     if finished(rows, end_s):
         return out
     p = project(spans(rows), now["sim"], end_s, fit_span_s)

@@ -31,8 +31,8 @@ class Log:
         self.sim += d_sim
         self.cpu += work
         self.busy += work + other_cpu
-        self.lines.append(f"{self.t:.3f} RUNNING {self.sim!r} {int(self.sim * 30000)} cpu={self.cpu:.6f} "
-                          f"busy={self.busy:.6f} pid={pid} load=2.00")
+        self.lines.append(f"{self.t:.3f} RUNNING {self.sim!r} {int(self.sim * 30000)} height={0.02 * self.sim!r} "
+                          f"cpu={self.cpu:.6f} busy={self.busy:.6f} pid={pid} load=2.00")
 
     def restart(self, pid):
         """A new daemon, stopped right after a checkpoint (as SIGTERM does): it resumes at the
@@ -143,6 +143,18 @@ class ThesisRun(unittest.TestCase):
         self.assertEqual(dashed(), [])
         self.assertIn("the run finished", ET.tostring(ET.parse(path).getroot(), encoding="unicode"))
         self.assertFalse(any("more of two threads" in line for line in tr.summary_lines(self.rows, end_s, 0.3)))
+
+    def test_a_run_that_stopped_at_the_hopper_is_finished_before_the_end_time(self):
+        # repose.stop.stop_at_hopper ends a column's pour early: its last line says
+        # SUCCEEDED short of 1.5 s, and the summary projects nothing past it.
+        now = self.rows[-1]
+        self.assertIn(f"pile: {now['height'] * 1e3:.2f} mm high at {now['sim']:.4f} s",
+                      "\n".join(tr.summary_lines(self.rows, 1.5, 0.3)))
+        self.log.lines.append(self.log.lines[-1].replace(" RUNNING ", " SUCCEEDED "))
+        rows = tr.read_log(self.log.write(self.dir.name))
+        self.assertLess(rows[-1]["sim"], 1.5)
+        self.assertTrue(tr.finished(rows, 1.5))
+        self.assertFalse(any("more of two threads" in line for line in tr.summary_lines(rows, 1.5, 0.3)))
 
 
 if __name__ == "__main__":
