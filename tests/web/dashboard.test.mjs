@@ -156,6 +156,9 @@ test('the job page shows the profile chart and the angle', async () => {
   await page.waitForSelector('#side-view .particles circle');
   assert.ok(await page.locator('#side-view .particles circle').count() > 0);
   assert.ok(await page.locator('#history-chart .history path').count() === 1, 'pile mass history drawn');
+  // Its height under the hopper's outlet, a line at the spec's fall height.
+  assert.equal(await page.locator('#height-chart .pile-height path').count(), 1, 'pile height history drawn');
+  assert.equal(await page.locator('#height-chart .hopper-outlet path').count(), 1, 'the hopper outlet drawn');
   // Where its wall time went: a row a section and one for the contact loop, a
   // part of force shown under it, the shares as the stored result gives them.
   const times = job.result.stats.time_breakdown;

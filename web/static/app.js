@@ -162,6 +162,18 @@ function historyChart(svg, history) {
     { xLabel: 'simulated time (s)', yLabel: 'pile mass (g)' });
 }
 
+// The pile's height against time under the hopper's outlet: a pour that reaches it has
+// become a column and ends there (repose.stop.stop_at_hopper).
+function heightChart(svg, history, fallHeightM) {
+  const points = history.map((p) => ({ x: p.simulated_time_s, y: (p.pile_height_m || 0) * 1e3 }));
+  const times = points.map((p) => p.x);
+  const outlet = [Math.min(...times), Math.max(...times)].map((x) => ({ x, y: fallHeightM * 1e3 }));
+  chart(svg, [
+    { name: 'pile height', cls: 'pile-height', points, line: true, radius: 2 },
+    { name: 'hopper outlet', cls: 'hopper-outlet', points: outlet, line: true, marker: false, dash: '6 4', color: '#cf222e' },
+  ], { xLabel: 'simulated time (s)', yLabel: 'height above the platform (mm)', yRange: [0, 1.3 * fallHeightM * 1e3] });  // room above the outlet for the legend
+}
+
 async function jobPage(id) {
   const header = h('div', { id: 'job-header' });
   const body = h('div', { class: 'grid' });
@@ -196,6 +208,13 @@ async function jobPage(id) {
       svg.id = 'history-chart';
       historyChart(svg, job.progress_history);
       cards.push(h('div', { class: 'card' }, h('h2', {}, 'Pile mass against simulated time'), svg));
+      const fallHeightM = job.spec?.repose?.fall_height_m;
+      if (fallHeightM > 0 && job.progress_history.some((p) => p.pile_height_m > 0)) {
+        const heights = document.createElementNS('http://www.w3.org/2000/svg', 'svg');
+        heights.id = 'height-chart';
+        heightChart(heights, job.progress_history, fallHeightM);
+        cards.push(h('div', { class: 'card' }, h('h2', {}, 'Pile height against simulated time'), heights));
+      }
     }
     if (job.result) {
       const kind = repose || job.result.impact || job.result.pulloff || {};
