@@ -2,12 +2,24 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
 
 #include "server/store/job_store.h"
 
 using namespace snowpile::store;
 
 namespace {
+JobRecord job(const std::string& kind, const std::string& hash) {
+  JobRecord j;
+  j.kind = kind;
+  j.spec_json = R"({"impact":{}})";
+  j.spec_hash = hash;
+  j.core_version = "0.1.0";
+  return j;
+}
+
 class TempDb : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -19,17 +31,32 @@ class TempDb : public ::testing::Test {
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }
   std::string path() const { return (dir_ / "jobs.db").string(); }
+
+  /// The database as a build of schema `version` would have left it: the later
+  /// migrations undone, newest first, on a store that holds one repose job (and its
+  /// progress sample, where one is given). Returns the job's id.
+  int64_t as_version(int version, const std::optional<ProgressRecord>& progress = std::nullopt) {
+    int64_t id = 0;
+    {
+      JobStore store(path());
+      id = store.insert_job(job("repose", "old"));
+      if (progress) store.save_progress(id, *progress);
+    }
+    // What each migration added, undone: v5 the pile height, v4 the step count, v3
+    // the frozen count, v2 the progress history.
+    const std::map<int, std::string> undo = {
+        {5, "ALTER TABLE progress DROP COLUMN pile_height_m; ALTER TABLE progress_history DROP COLUMN pile_height_m;"},
+        {4, "ALTER TABLE progress DROP COLUMN steps; ALTER TABLE progress_history DROP COLUMN steps;"},
+        {3, "ALTER TABLE progress DROP COLUMN frozen_particles; "
+            "ALTER TABLE progress_history DROP COLUMN frozen_particles;"},
+        {2, "DROP TABLE progress_history;"}};
+    Database db(path());
+    for (int v = JobStore::kSchemaVersion; v > version; --v) db.exec(undo.at(v));
+    db.exec("UPDATE schema_version SET version = " + std::to_string(version));
+    return id;
+  }
   std::filesystem::path dir_;
 };
-
-JobRecord job(const std::string& kind, const std::string& hash) {
-  JobRecord j;
-  j.kind = kind;
-  j.spec_json = R"({"impact":{}})";
-  j.spec_hash = hash;
-  j.core_version = "0.1.0";
-  return j;
-}
 }  // namespace
 
 TEST_F(TempDb, SchemaIsCreatedOnceAndDataSurvivesReopening) {
@@ -103,18 +130,7 @@ TEST_F(TempDb, ALongRunsHistoryIsThinnedEvenlyKeepingTheFirstAndLatestSample) {
 }
 
 TEST_F(TempDb, AVersionOneDatabaseIsMigratedKeepingItsJobs) {
-  int64_t id = 0;
-  {
-    JobStore store(path());
-    id = store.insert_job(job("repose", "old"));
-  }
-  {
-    // As a version-1 build left it: no progress history yet, no frozen count, no steps.
-    snowpile::store::Database db(path());
-    db.exec("DROP TABLE progress_history; ALTER TABLE progress DROP COLUMN frozen_particles; "
-            "ALTER TABLE progress DROP COLUMN steps; ALTER TABLE progress DROP COLUMN pile_height_m; "
-            "UPDATE schema_version SET version = 1");
-  }
+  const int64_t id = as_version(1);  // no progress history yet, no frozen count, no steps, no height
   JobStore store(path());
   EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
   EXPECT_EQ(store.job(id)->spec_hash, "old");
@@ -123,20 +139,8 @@ TEST_F(TempDb, AVersionOneDatabaseIsMigratedKeepingItsJobs) {
 }
 
 TEST_F(TempDb, AVersionTwoDatabaseKeepsItsProgressWithNoneFrozen) {
-  int64_t id = 0;
-  {
-    JobStore store(path());
-    id = store.insert_job(job("repose", "old"));
-    store.save_progress(id, {0.3, 0.2, 1e-4, 500, 9000, 0.0});
-  }
-  {
-    // As a version-2 build left it: its progress rows without a frozen count, steps or height.
-    snowpile::store::Database db(path());
-    db.exec("ALTER TABLE progress DROP COLUMN frozen_particles; ALTER TABLE progress DROP COLUMN steps; "
-            "ALTER TABLE progress_history DROP COLUMN frozen_particles; ALTER TABLE progress_history DROP COLUMN steps; "
-            "ALTER TABLE progress DROP COLUMN pile_height_m; ALTER TABLE progress_history DROP COLUMN pile_height_m; "
-            "UPDATE schema_version SET version = 2");
-  }
+  // Its progress rows without a frozen count, steps or height.
+  const int64_t id = as_version(2, ProgressRecord{0.3, 0.2, 1e-4, 500, 9000, 0.0});
   JobStore store(path());
   EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
   ASSERT_TRUE(store.progress(id).has_value());
@@ -150,19 +154,8 @@ TEST_F(TempDb, AVersionTwoDatabaseKeepsItsProgressWithNoneFrozen) {
 }
 
 TEST_F(TempDb, AVersionThreeDatabaseKeepsItsProgressAndCountsStepsFromItsNextSample) {
-  int64_t id = 0;
-  {
-    JobStore store(path());
-    id = store.insert_job(job("repose", "old"));
-    store.save_progress(id, {0.5, 0.33, 3.7e-3, 350, 28500, 0.0, /*frozen_particles=*/170});
-  }
-  {
-    // As a version-3 build left it (the whole thesis run's database): no step count.
-    snowpile::store::Database db(path());
-    db.exec("ALTER TABLE progress DROP COLUMN steps; ALTER TABLE progress_history DROP COLUMN steps; "
-            "ALTER TABLE progress DROP COLUMN pile_height_m; ALTER TABLE progress_history DROP COLUMN pile_height_m; "
-            "UPDATE schema_version SET version = 3");
-  }
+  // The whole thesis run's database: no step count.
+  const int64_t id = as_version(3, ProgressRecord{0.5, 0.33, 3.7e-3, 350, 28500, 0.0, /*frozen_particles=*/170});
   JobStore store(path());
   EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
   ASSERT_TRUE(store.progress(id).has_value());
@@ -177,18 +170,9 @@ TEST_F(TempDb, AVersionThreeDatabaseKeepsItsProgressAndCountsStepsFromItsNextSam
 }
 
 TEST_F(TempDb, AVersionFourDatabaseKeepsItsProgressAndGivesHeightsFromItsNextSample) {
-  int64_t id = 0;
-  {
-    JobStore store(path());
-    id = store.insert_job(job("repose", "old"));
-    store.save_progress(id, {0.5, 0.33, 3.7e-3, 350, 28500, 0.0, /*frozen_particles=*/170, /*steps=*/6578947});
-  }
-  {
-    // As a version-4 build left it: no pile height.
-    snowpile::store::Database db(path());
-    db.exec("ALTER TABLE progress DROP COLUMN pile_height_m; ALTER TABLE progress_history DROP COLUMN pile_height_m; "
-            "UPDATE schema_version SET version = 4");
-  }
+  // No pile height.
+  const int64_t id =
+      as_version(4, ProgressRecord{0.5, 0.33, 3.7e-3, 350, 28500, 0.0, /*frozen_particles=*/170, /*steps=*/6578947});
   JobStore store(path());
   EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
   ASSERT_TRUE(store.progress(id).has_value());
