@@ -385,7 +385,7 @@ void repose_defaults(v1::ReposeScene& t) {
   if (!stop.has_mass_change_fraction()) stop.set_mass_change_fraction(0.02);
   if (!stop.has_settle_time_s()) stop.set_settle_time_s(0.1);
   if (!stop.has_settle_speed_m_s()) stop.set_settle_speed_m_s(1e-3);
-  if (!stop.has_stop_at_hopper()) stop.set_stop_at_hopper(true);
+  if (!stop.has_stop_at_hopper()) stop.set_stop_at_hopper(false);  // a shortcut: it can move a column's angle
   auto& m = *t.mutable_measurement();
   if (!m.has_sectors()) m.set_sectors(8);
   if (!m.has_inner_fraction()) m.set_inner_fraction(0.2);

@@ -144,7 +144,7 @@ TEST(Checkpoint, AColumnResumedStopsAtTheHopperOnTheSameStep) {
       "particle_types": [ { "radius_m": 200e-6, "creation_rate_per_s": 6000 } ],
       "interactions": [ { "work_of_adhesion_j_m2": 0.872 } ],
       "numerics": { "youngs_modulus_scale": 0.001, "max_overlap_ratio": 0.1, "threads": 1 },
-      "stop": { "max_time_s": 0.3, "mass_window_s": 0.05, "settle_time_s": 0.05 }
+      "stop": { "max_time_s": 0.3, "mass_window_s": 0.05, "settle_time_s": 0.05, "stop_at_hopper": true }
     }
   })"));
   v1::JobResult reference;

@@ -184,10 +184,10 @@ TEST(Repose, AngleGrowsWithWorkOfAdhesion) {
 }
 
 // The whole thesis preset at full stiffness ended as a column up to its hopper (85°,
-// docs/performance.md): a result that measures a column's side says so, and the pour
-// ends there (repose.stop.stop_at_hopper). A 4 mm fall onto a 3 mm platform with four
-// times the thesis's adhesion fills the space under the hopper; the thesis's adhesion
-// under a 10 mm fall leaves a steep pile well below it.
+// docs/performance.md): a result that measures a column's side says so, and where
+// asked (repose.stop.stop_at_hopper, off by default) the pour ends there. A 4 mm fall
+// onto a 3 mm platform with four times the thesis's adhesion fills the space under the
+// hopper; the thesis's adhesion under a 10 mm fall leaves a steep pile well below it.
 TEST(Repose, APileThatReachesTheHopperIsReportedAsAColumn) {
   const auto reached = [](const v1::JobResult& r) {
     for (const auto& w : r.warnings()) {
@@ -203,11 +203,13 @@ TEST(Repose, APileThatReachesTheHopperIsReportedAsAColumn) {
   };
   auto sticky = tiny("0.004");
   sticky.push_back({"repose.interactions[0].work_of_adhesion_j_m2", "0.872"});
-  const auto column = run_small(sticky);
-  auto sticky_whole_pour = sticky;
-  sticky_whole_pour.push_back({"repose.stop.stop_at_hopper", "false"});
-  const auto whole_pour = run_small(sticky_whole_pour);
-  const auto pile = run_small(tiny("0.01"));
+  const auto whole_pour = run_small(sticky);
+  auto sticky_stopped = sticky;
+  sticky_stopped.push_back({"repose.stop.stop_at_hopper", "true"});
+  const auto column = run_small(sticky_stopped);
+  auto steep = tiny("0.01");
+  steep.push_back({"repose.stop.stop_at_hopper", "true"});
+  const auto pile = run_small(steep);
   constexpr double grain_diameter_m = 2 * 200e-6;
   std::printf("Γ = 0.872 J/m^2, 4 mm fall: %.2f mm high, %.1f deg, stopped at %.3f s in %llu steps; poured to the end: "
               "%.2f mm, %.1f deg, %llu steps; Γ = 0.218 J/m^2, 10 mm fall: %.2f mm high, %.1f deg\n",
@@ -220,8 +222,8 @@ TEST(Repose, APileThatReachesTheHopperIsReportedAsAColumn) {
   EXPECT_TRUE(reached(column));
   EXPECT_EQ(column.repose().stop_reason(), v1::STOP_PILE_REACHED_HOPPER);
   EXPECT_LT(column.stats().simulated_time_s(), 0.3);
-  // Stopping at the hopper names no column the whole pour would not: poured on, it
-  // stays one, and the pour runs to its end.
+  // Stopping at the hopper names no column the whole pour would not: poured on (the
+  // default), it stays one, and the pour runs to its end.
   EXPECT_TRUE(reached(whole_pour));
   EXPECT_EQ(whole_pour.repose().stop_reason(), v1::STOP_MAX_TIME);
   EXPECT_LT(pile.repose().pile_height_m(), 0.01 - grain_diameter_m);

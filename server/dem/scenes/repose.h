@@ -35,7 +35,7 @@ struct ReposeSceneConfig {
   double settle_time_s = 0.1;
   double settle_speed_m_s = 1e-3;
   /// End the pour once the resting pile reaches the hopper (pile_reached_hopper).
-  bool stop_at_hopper = true;
+  bool stop_at_hopper = false;
   PileMeasureParams measure;
   double resting_speed_m_s = 0.05;
   uint64_t seed = 1;
