@@ -220,9 +220,11 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
     }
     if (pouring && config.stop_at_hopper && t >= next_hopper_check) {
       next_hopper_check += hopper_check_interval_s;
-      // A column under the outlet: the rest of the pour lands on its top and cannot
-      // change its side, and with the most grains present those are the dearest
-      // steps of the run. Measured as it stands, without the settling a slope gets.
+      // A column under the outlet: the rest of the pour lands on its top, with the
+      // most grains present those are the run's dearest steps, and no slope of repose
+      // can come of them. Measured as it stands, without the settling a slope gets;
+      // its flanks may still have filled out (77 against the whole pour's 90 degrees
+      // at full stiffness: docs/performance.md, forty-third round), hence off by default.
       pile_height = pile_height_m(resting_pile(sim, r_platform, config.resting_speed_m_s));
       if (pile_reached_hopper(pile_height, config.fall_height_m, hopper.max_radius_m())) {
         out.stop = ReposeStop::kReachedHopper;

@@ -34,7 +34,8 @@ struct ReposeSceneConfig {
   double mass_change_fraction = 0.02;
   double settle_time_s = 0.1;
   double settle_speed_m_s = 1e-3;
-  /// End the pour once the resting pile reaches the hopper (pile_reached_hopper).
+  /// End the pour once the resting pile reaches the hopper (pile_reached_hopper): a
+  /// shortcut, off unless asked for.
   bool stop_at_hopper = false;
   PileMeasureParams measure;
   double resting_speed_m_s = 0.05;
