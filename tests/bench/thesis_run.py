@@ -109,8 +109,9 @@ def project(span_list, now_s, end_s, fit_span_s=0.3):
 
 
 def finished(rows, end_s):
-    """Whether the log's last line is at the run's stop, end_s or an earlier one (a
-    column that reached the hopper ends the pour there): nothing is left to project."""
+    """Whether the log's last line is at the run's stop, end_s or an earlier one (a pile
+    that stopped growing, or a column stopped at the hopper by repose.stop.stop_at_hopper):
+    nothing is left to project."""
     return rows[-1]["state"] == "SUCCEEDED" or rows[-1]["sim"] >= end_s
 
 

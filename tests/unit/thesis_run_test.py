@@ -145,7 +145,8 @@ class ThesisRun(unittest.TestCase):
         self.assertFalse(any("more of two threads" in line for line in tr.summary_lines(self.rows, end_s, 0.3)))
 
     def test_a_run_that_stopped_at_the_hopper_is_finished_before_the_end_time(self):
-        # repose.stop.stop_at_hopper ends a column's pour early: its last line says
+        # A pile that stops growing, or a column stopped at the hopper
+        # (repose.stop.stop_at_hopper), ends the pour early: its last line says
         # SUCCEEDED short of 1.5 s, and the summary projects nothing past it.
         now = self.rows[-1]
         self.assertIn(f"pile: {now['height'] * 1e3:.2f} mm high at {now['sim']:.4f} s",
