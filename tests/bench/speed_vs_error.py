@@ -13,9 +13,10 @@ without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
 step fraction, integrator), `integrator` (classic velocity Verlet against the
 synchronized default at full stiffness on quick's scene), `timestep` (EDEM's adaptive
 step and a fixed 0.4 of Rayleigh against 0.2 there), `domain` (freezing for good:
-anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene) and `fidelity` (what
+anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene), `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
-thesis scene at its own stiffness).
+thesis scene at its own stiffness) and `hopper` (a column's pour ended where it reaches
+the hopper, repose.stop.stop_at_hopper, against the whole pour).
 Each run is one line of JSON in the --cache file, so a study can be stopped and
 resumed. The plot is Δ angle against speed-up with the reference's seed spread as a
 band; --from-table draws it from a table written before, without running anything."""
@@ -33,6 +34,7 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 CLI = os.path.join(os.environ.get("SNOWPILE_BUILD_DIR", os.path.join(ROOT, "build")), "client", "snowpile")
 
 SMALL = ["--spec", os.path.join(ROOT, "tests", "bench", "small_pile.json")]
+COLUMN = ["--spec", os.path.join(ROOT, "tests", "bench", "column_pile.json")]
 QUICK = ["--preset", "quick"]
 THESIS = ["--preset", "thesis"]
 FULL_E = "repose.numerics.youngs_modulus_scale=1"
@@ -135,6 +137,13 @@ STUDIES = {
         ("quick scene, E/100, pull-off kept", pulloff_kept(0.01), [1, 2]),
         ("thesis scene, E/1000", ["repose.numerics.youngs_modulus_scale=0.001",
                                   "repose.numerics.max_overlap_ratio=0.1"], [1, 2], THESIS),
+    ]),
+    # A column (four times the thesis's adhesion under a 4 mm fall) poured to its
+    # end, against its pour ended where it first reaches the hopper. At full
+    # stiffness one seed of quick's scene under a 10 mm fall read 77.3 against 89.7
+    # degrees (docs/performance.md, forty-third round): an hour a pair, so not here.
+    "hopper": (COLUMN, ("column, whole pour", []), [1, 2, 3, 4, 5], [
+        ("column, stopped at the hopper", ["repose.stop.stop_at_hopper=true"], [1, 2, 3, 4, 5]),
     ]),
 }
 
