@@ -15,8 +15,9 @@ synchronized default at full stiffness on quick's scene), `timestep` (EDEM's ada
 step and a fixed 0.4 of Rayleigh against 0.2 there), `domain` (freezing for good:
 anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene), `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
-thesis scene at its own stiffness) and `hopper` (a column's pour ended where it reaches
-the hopper, repose.stop.stop_at_hopper, against the whole pour).
+thesis scene at its own stiffness), `hopper` (a column's pour ended where it reaches
+the hopper, repose.stop.stop_at_hopper, against the whole pour) and `hopper-full-e`
+(the same at full stiffness on quick's scene under a 10 mm fall).
 Each run is one line of JSON in the --cache file, so a study can be stopped and
 resumed. The plot is Δ angle against speed-up with the reference's seed spread as a
 band; --from-table draws it from a table written before, without running anything."""
@@ -38,6 +39,7 @@ COLUMN = ["--spec", os.path.join(ROOT, "tests", "bench", "column_pile.json")]
 QUICK = ["--preset", "quick"]
 THESIS = ["--preset", "thesis"]
 FULL_E = "repose.numerics.youngs_modulus_scale=1"
+FALL_10_MM = "repose.fall_height_m=0.01"
 CLASSIC_VERLET = "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"
 # The full-stiffness reference of the `integrator` and `fidelity` studies.
 FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
@@ -139,11 +141,15 @@ STUDIES = {
                                   "repose.numerics.max_overlap_ratio=0.1"], [1, 2], THESIS),
     ]),
     # A column (four times the thesis's adhesion under a 4 mm fall) poured to its
-    # end, against its pour ended where it first reaches the hopper. At full
-    # stiffness one seed of quick's scene under a 10 mm fall read 77.3 against 89.7
-    # degrees (docs/performance.md, forty-third round): an hour a pair, so not here.
+    # end, against its pour ended where it first reaches the hopper; and the same at
+    # full stiffness, where quick's scene under a 10 mm fall becomes a column (20
+    # minutes a pair on one thread).
     "hopper": (COLUMN, ("column, whole pour", []), [1, 2, 3, 4, 5], [
         ("column, stopped at the hopper", ["repose.stop.stop_at_hopper=true"], [1, 2, 3, 4, 5]),
+    ]),
+    "hopper-full-e": (QUICK, ("quick scene, full E, 10 mm fall, whole pour", [FULL_E, FALL_10_MM]), [1, 2, 3], [
+        ("quick scene, full E, 10 mm fall, stopped at the hopper",
+         [FULL_E, FALL_10_MM, "repose.stop.stop_at_hopper=true"], [1, 2, 3]),
     ]),
 }
 
