@@ -16,9 +16,8 @@ namespace {
 // history, 3 the neighbor list's fixed spheres, 4 each sphere's reach in their
 // place, 5 the contact-steps in the run's statistics, 6 the JKR root's inverse
 // slope in the contact history, 7 that slope gone again (derived from the root
-// each step), 8 the pile's height in the pour's state (its progress reports it).
-// A file of another version is not an error: the run starts over.
-constexpr char kMagic[8] = {'S', 'N', 'O', 'W', 'C', 'K', 'P', '8'};
+// each step). A file of another version is not an error: the run starts over.
+constexpr char kMagic[8] = {'S', 'N', 'O', 'W', 'C', 'K', 'P', '7'};
 
 void write_all(int fd, const std::string& bytes, const std::string& path) {
   size_t done = 0;

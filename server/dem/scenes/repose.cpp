@@ -145,7 +145,7 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
   // list for saving and loading.
   auto pour_state = [&](auto& archive) {
     archive(pouring, next_insert, next_removal, next_mass_check, next_frame, settle_end, last_mass, pile_mass,
-            pile_height, quiet_windows, out.first_arrival_time_s, out.first_arrival_speed_m_s, out.first_arrival_radius_m,
+            quiet_windows, out.first_arrival_time_s, out.first_arrival_speed_m_s, out.first_arrival_radius_m,
             out.deleted, out.pour_time_s, out.large_steps, frames);
   };
   auto save = [&] {
@@ -172,6 +172,9 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       if (!r.at_end()) throw CheckpointError("checkpoint is corrupt: bytes left over");
       out.resumed_from_s = sim.time_s();
       loop.resumed();
+      // Only the progress shows it, and the restored pile gives it: not worth a
+      // checkpoint format of its own.
+      pile_height = pile_height_m(resting_pile(sim, r_platform, config.resting_speed_m_s));
     }
   }
   auto last_checkpoint = std::chrono::steady_clock::now();
@@ -218,22 +221,27 @@ ReposeOutcome run_repose(const ReposeSceneConfig& config, const RunControl& cont
       write_frame();
       next_frame += config.frame_interval_s;
     }
-    if (pouring && config.stop_at_hopper && t >= next_hopper_check) {
+    const bool look_for_hopper = pouring && config.stop_at_hopper && t >= next_hopper_check;
+    const bool mass_check = t >= next_mass_check;
+    // One resting pile for both when a look falls on a mass check's step.
+    if (look_for_hopper || mass_check) {
+      pile_height = pile_height_m(resting_pile(sim, r_platform, config.resting_speed_m_s, &pile_mass));
+    }
+    if (look_for_hopper) {
       next_hopper_check += hopper_check_interval_s;
       // A column under the outlet: the rest of the pour lands on its top, with the
       // most grains present those are the run's dearest steps, and no slope of repose
       // can come of them. Measured as it stands, without the settling a slope gets;
-      // its flanks may still have filled out (77 against the whole pour's 90 degrees
-      // at full stiffness: docs/performance.md, forty-third round), hence off by default.
-      pile_height = pile_height_m(resting_pile(sim, r_platform, config.resting_speed_m_s));
+      // its flanks may not have filled out yet (78.6 against the whole pour's 89.8
+      // degrees at full stiffness: docs/performance.md, forty-third round), hence off
+      // by default.
       if (pile_reached_hopper(pile_height, config.fall_height_m, hopper.max_radius_m())) {
         out.stop = ReposeStop::kReachedHopper;
         break;
       }
     }
-    if (t >= next_mass_check) {
+    if (mass_check) {
       next_mass_check += config.mass_window_s;
-      pile_height = pile_height_m(resting_pile(sim, r_platform, config.resting_speed_m_s, &pile_mass));
       // Stopped growing: less than the set fraction gained over two windows in a
       // row (one quiet window happens while a small pile is still filling).
       const bool quiet = last_mass > 0.0 && pile_mass - last_mass < config.mass_change_fraction * pile_mass;
