@@ -4,8 +4,10 @@
 # time by default, both piles measured by `snowpile measure`. Prints one CSV row a
 # seed and then, for the angle (draw_stats.py) and the grains on the platform, the
 # means, the spread over seeds, and the mean difference with its standard error.
-# Wall times are not kept: runs share the machine.
-#   tests/bench/lammps/seed_study.sh FIRST LAST [JOBS] > study.csv
+# Wall times are not kept: runs share the machine. SMALL_PILE_MAX_TIME_S, passed on to
+# compare.sh, runs each seed to its pile's end (docs/small-pile-end-seed-study.csv:
+# SMALL_PILE_MAX_TIME_S=3, seeds 8-157, 101 min on two cores).
+#   [SMALL_PILE_MAX_TIME_S=S] tests/bench/lammps/seed_study.sh FIRST LAST [JOBS] > study.csv
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 first=${1:?first seed}
