@@ -32,6 +32,8 @@ set_tests_properties(Parallel.UnderThreadSanitizer PROPERTIES LABELS unit TIMEOU
 file(GLOB validation_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*_test.cpp)
 list(FILTER validation_sources EXCLUDE REGEX "thesis_preset_test")
 snowpile_test_suite(validation_tests validation ${validation_sources})
+# A scene the benchmarks also run is read from its file in tests/bench, not copied.
+target_compile_definitions(validation_tests PRIVATE SNOWPILE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Long physics runs: `ctest --preset slow`.
 snowpile_test_suite(slow_tests slow ${CMAKE_CURRENT_SOURCE_DIR}/validation/thesis_preset_test.cpp)
 

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "server/dem/io/checkpoint.h"
 #include "server/jobs/presets.h"
@@ -135,18 +136,16 @@ TEST(Checkpoint, AColumnResumedStopsAtTheHopperOnTheSameStep) {
   // repose.stop.stop_at_hopper looks at the pile every tenth of a mass window, at
   // times taken from the simulated time rather than kept in the checkpoint: the
   // resumed run stops at the hopper on the uninterrupted run's step, with its pile.
-  // The column of Repose.APileThatReachesTheHopperIsReportedAsAColumn, which stops
-  // at 0.095 s, cancelled at 0.04 s.
-  const auto spec = jobs::canonicalize(jobs::parse_spec_json(R"({
-    "seed": 7,
-    "repose": {
-      "fall_height_m": 0.004, "platform_diameter_m": 0.003, "hopper_side_m": 0.003,
-      "particle_types": [ { "radius_m": 200e-6, "creation_rate_per_s": 6000 } ],
-      "interactions": [ { "work_of_adhesion_j_m2": 0.872 } ],
-      "numerics": { "youngs_modulus_scale": 0.001, "max_overlap_ratio": 0.1, "threads": 1 },
-      "stop": { "max_time_s": 0.3, "mass_window_s": 0.05, "settle_time_s": 0.05, "stop_at_hopper": true }
-    }
-  })"));
+  // The column of Repose.APileThatReachesTheHopperIsReportedAsAColumn, as the hopper
+  // study runs it (tests/bench/column_pile.json), which stops at 0.095 s, cancelled at
+  // 0.04 s.
+  std::ifstream file(std::string(SNOWPILE_SOURCE_DIR) + "/tests/bench/column_pile.json");
+  ASSERT_TRUE(file) << "tests/bench/column_pile.json";
+  std::stringstream text;
+  text << file.rdbuf();
+  auto column = jobs::parse_spec_json(text.str());
+  column.mutable_repose()->mutable_stop()->set_stop_at_hopper(true);
+  const auto spec = jobs::canonicalize(column);
   v1::JobResult reference;
   expect_resumed_run_matches_uninterrupted(spec, &reference, 0.04);
   EXPECT_EQ(reference.repose().stop_reason(), v1::STOP_PILE_REACHED_HOPPER);
