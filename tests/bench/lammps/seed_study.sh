@@ -2,8 +2,9 @@
 # The small pile's angle in both codes over many seeds (docs/performance.md, "The
 # small pile in both codes"): `compare.sh SEED --angles` for each seed, two at a
 # time by default, both piles measured by `snowpile measure`. Prints one CSV row a
-# seed and then, for the angle (draw_stats.py) and the grains on the platform, the
-# means, the spread over seeds, and the mean difference with its standard error.
+# seed (sorted, once all have run; stderr shows each seed's as it ends) and then,
+# for the angle (draw_stats.py) and the grains on the platform, the means, the
+# spread over seeds, and the mean difference with its standard error.
 # Wall times are not kept: runs share the machine. SMALL_PILE_MAX_TIME_S, passed on to
 # compare.sh, runs each seed to its pile's end (docs/small-pile-end-seed-study.csv:
 # SMALL_PILE_MAX_TIME_S=3, seeds 8-157, 101 min on two cores).
@@ -14,20 +15,31 @@ first=${1:?first seed}
 last=${2:?last seed}
 jobs=${3:-2}
 rows=$(mktemp)
-trap 'rm -f "$rows"' EXIT
+done_file=$(mktemp)
+total=$(( last - first + 1 ))
+trap 'rm -f "$rows" "$done_file"' EXIT
 
 one_seed() {  # seed -> "seed,snowpile angle,lammps angle,snowpile grains,lammps grains"
-  local out
+  local out row
   out=$("$here/compare.sh" "$1" --angles 2>&1)
-  awk -v seed="$1" '
+  row=$(awk -v seed="$1" '
     /^lammps measured by snowpile:.*spheres on the platform/ { lg = $6 }
     /^lammps measured by snowpile: +angle_of_repose_deg / { la = $NF }
     /^snowpile measured again:.*spheres on the platform/ { sg = $5 }
     /^snowpile measured again: +angle_of_repose_deg / { sa = $NF }
-    END { if (sa == "" || la == "") exit 1; print seed "," sa "," la "," sg "," lg }' <<< "$out"
+    END { if (sa == "" || la == "") exit 1; print seed "," sa "," la "," sg "," lg }' <<< "$out") || {
+    echo "seed $1: no angle in compare.sh's output:" >&2
+    tail -5 <<< "$out" >&2
+    return 1
+  }
+  echo "$row"
+  # The rows reach stdout sorted, at the end: the progress goes to stderr as each
+  # seed ends (a study of 150 seeds runs for hours).
+  echo "$(date +%T) seed $1 done ($(( $(wc -l < "$done_file") + 1 )) of $total): ${row#*,}" >&2
+  echo "$1" >> "$done_file"
 }
 export -f one_seed
-export here
+export here done_file total
 {
   echo "seed,snowpile_angle_deg,lammps_angle_deg,snowpile_platform_grains,lammps_platform_grains"
   seq "$first" "$last" | xargs -P "$jobs" -I{} bash -c 'one_seed {}' | sort -t, -k1,1n
