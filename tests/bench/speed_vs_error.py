@@ -11,8 +11,8 @@ bulk density against the seed-to-seed spread.
 Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
 without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
 step fraction, integrator), `integrator` (classic velocity Verlet against the
-synchronized default at full stiffness on quick's scene), `timestep` (EDEM's adaptive
-step and a fixed 0.4 of Rayleigh against 0.2 there), `domain` (freezing for good:
+synchronized default at full stiffness on quick's scene), `timestep` (a fixed 0.3 and
+0.4 of Rayleigh and EDEM's adaptive step against 0.2 there), `domain` (freezing for good:
 anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene), `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
 thesis scene at its own stiffness), `hopper` (a column's pour ended where it reaches
@@ -46,6 +46,7 @@ FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
 # EDEM's 0.4 of Rayleigh leaves 7 steps in the fastest Hertz contact: our check
 # asks for 10 unless told otherwise.
 FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
+STEP_0_3 = ["repose.numerics.time_step_fraction=0.3", FIVE_STEPS_PER_CONTACT]
 STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 
@@ -89,8 +90,7 @@ STUDIES = {
     "shortcuts": (QUICK, ("quick, freezing off", ["repose.freezing.enabled=false"]), [1, 2, 3], [
         ("quick (freezing on)", [], [1, 2]),
         ("drag off", ["repose.freezing.enabled=false", "repose.drag=false"], [1, 2]),
-        ("step 0.3 Rayleigh", ["repose.freezing.enabled=false", "repose.numerics.time_step_fraction=0.3",
-                               FIVE_STEPS_PER_CONTACT], [1, 2]),
+        ("step 0.3 Rayleigh", ["repose.freezing.enabled=false", *STEP_0_3], [1, 2]),
         ("step 0.4 Rayleigh", ["repose.freezing.enabled=false", *STEP_0_4], [1, 2]),
         ("adaptive 0.4 / 0.2 Rayleigh (EDEM)", ["repose.freezing.enabled=false", *ADAPTIVE_STEP], [1, 2]),
         ("step 0.4 + freezing + drag off", [*STEP_0_4, "repose.drag=false"], [1, 2]),
@@ -107,11 +107,12 @@ STUDIES = {
         ("quick scene, full E, classic Verlet", [FULL_E, CLASSIC_VERLET], [1, 2, 3]),
     ]),
     # The step at full stiffness, where the pile's contacts are most of the work:
-    # EDEM's adaptive 0.4 / 0.2 of Rayleigh (the larger step below four contacts a
-    # moving grain) and a fixed 0.4, against the preset's 0.2.
-    "timestep": (QUICK, FULL_E_REFERENCE, [1, 2, 3, 4, 5], [
+    # a fixed 0.3 and 0.4 of Rayleigh and EDEM's adaptive 0.4 / 0.2 (the larger step
+    # below four contacts a moving grain), against the preset's 0.2.
+    "timestep": (QUICK, FULL_E_REFERENCE, list(range(1, 11)), [
+        ("quick scene, full E, step 0.3 Rayleigh", [FULL_E, *STEP_0_3], list(range(1, 11))),
+        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], list(range(1, 11))),
         ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
-        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], [1, 2, 3, 4, 5]),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and
