@@ -49,6 +49,9 @@ FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
 STEP_0_3 = ["repose.numerics.time_step_fraction=0.3", FIVE_STEPS_PER_CONTACT]
 STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
+# Five seeds read the full-E pile's spread as 1.3 deg, ten as 2.5 (docs/performance.md,
+# forty-fifth round): a row that places a shortcut against that spread needs ten.
+TEN_SEEDS = list(range(1, 11))
 
 
 def domain_box_above(floor_m):
@@ -109,9 +112,9 @@ STUDIES = {
     # The step at full stiffness, where the pile's contacts are most of the work:
     # a fixed 0.3 and 0.4 of Rayleigh and EDEM's adaptive 0.4 / 0.2 (the larger step
     # below four contacts a moving grain), against the preset's 0.2.
-    "timestep": (QUICK, FULL_E_REFERENCE, list(range(1, 11)), [
-        ("quick scene, full E, step 0.3 Rayleigh", [FULL_E, *STEP_0_3], list(range(1, 11))),
-        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], list(range(1, 11))),
+    "timestep": (QUICK, FULL_E_REFERENCE, TEN_SEEDS, [
+        ("quick scene, full E, step 0.3 Rayleigh", [FULL_E, *STEP_0_3], TEN_SEEDS),
+        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS),
         ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:

@@ -35,8 +35,8 @@ one_seed() {  # seed -> "seed,snowpile angle,lammps angle,snowpile grains,lammps
   echo "$row"
   # The rows reach stdout sorted, at the end: the progress goes to stderr as each
   # seed ends (a study of 150 seeds runs for hours).
-  echo "$(date +%T) seed $1 done ($(( $(wc -l < "$done_file") + 1 )) of $total): ${row#*,}" >&2
   echo "$1" >> "$done_file"
+  echo "$(date +%T) seed $1 done ($(wc -l < "$done_file") of $total): ${row#*,}" >&2
 }
 export -f one_seed
 export here done_file total
