@@ -35,8 +35,11 @@ one_seed() {  # seed -> "seed,snowpile angle,lammps angle,snowpile grains,lammps
   echo "$row"
   # The rows reach stdout sorted, at the end: the progress goes to stderr as each
   # seed ends (a study of 150 seeds runs for hours).
-  echo "$1" >> "$done_file"
-  echo "$(date +%T) seed $1 done ($(wc -l < "$done_file") of $total): ${row#*,}" >&2
+  # Noted and counted under one lock: two seeds ending together would otherwise
+  # both count the other's line.
+  local count
+  count=$(flock "$done_file" bash -c 'echo "$1" >> "$2" && wc -l < "$2"' _ "$1" "$done_file")
+  echo "$(date +%T) seed $1 done ($count of $total): ${row#*,}" >&2
 }
 export -f one_seed
 export here done_file total
@@ -44,6 +47,11 @@ export here done_file total
   echo "seed,snowpile_angle_deg,lammps_angle_deg,snowpile_platform_grains,lammps_platform_grains"
   seq "$first" "$last" | xargs -P "$jobs" -I{} bash -c 'one_seed {}' | sort -t, -k1,1n
 } | tee "$rows"
+# A spread and a standard error need two seeds: one seed's row is all there is.
+if (( $(wc -l < "$rows") < 3 )); then
+  echo "# one seed: no spread over seeds to give (run two or more for the statistics)"
+  exit 0
+fi
 # The angles' statistics are draw_stats.py's (other draws of these seeds compare
 # through it); the grain counts are this study's alone.
 python3 "$here/draw_stats.py" "$rows" | sed 's/^/# angle of repose: /'
