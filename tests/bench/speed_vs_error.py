@@ -12,7 +12,8 @@ Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
 without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
 step fraction, integrator), `integrator` (classic velocity Verlet against the
 synchronized default at full stiffness on quick's scene), `timestep` (a fixed 0.3 and
-0.4 of Rayleigh and EDEM's adaptive step against 0.2 there), `domain` (freezing for good:
+0.4 of Rayleigh and EDEM's adaptive step against 0.2 there), `combined` (the step 0.4 of
+Rayleigh with the drag off at full stiffness, and each alone), `domain` (freezing for good:
 anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene), `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
 thesis scene at its own stiffness), `hopper` (a column's pour ended where it reaches
@@ -48,6 +49,7 @@ FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
 FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
 STEP_0_3 = ["repose.numerics.time_step_fraction=0.3", FIVE_STEPS_PER_CONTACT]
 STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
+DRAG_OFF = "repose.drag=false"
 ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 # Five seeds read the full-E pile's spread as 1.3 deg, ten as 2.5 (docs/performance.md,
 # forty-fifth round): a row that places a shortcut against that spread needs ten.
@@ -92,17 +94,17 @@ STUDIES = {
     ]),
     "shortcuts": (QUICK, ("quick, freezing off", ["repose.freezing.enabled=false"]), [1, 2, 3], [
         ("quick (freezing on)", [], [1, 2]),
-        ("drag off", ["repose.freezing.enabled=false", "repose.drag=false"], [1, 2]),
+        ("drag off", ["repose.freezing.enabled=false", DRAG_OFF], [1, 2]),
         ("step 0.3 Rayleigh", ["repose.freezing.enabled=false", *STEP_0_3], [1, 2]),
         ("step 0.4 Rayleigh", ["repose.freezing.enabled=false", *STEP_0_4], [1, 2]),
         ("adaptive 0.4 / 0.2 Rayleigh (EDEM)", ["repose.freezing.enabled=false", *ADAPTIVE_STEP], [1, 2]),
-        ("step 0.4 + freezing + drag off", [*STEP_0_4, "repose.drag=false"], [1, 2]),
+        ("step 0.4 + freezing + drag off", [*STEP_0_4, DRAG_OFF], [1, 2]),
         # Classic velocity Verlet: the dashpots see half-step velocities, and the
         # springs' slip is the same relative velocity, not one of its own (the
         # settled beds run 16-17% faster so: docs/performance.md, thirty-third round).
         ("classic velocity Verlet", ["repose.freezing.enabled=false", CLASSIC_VERLET], [1, 2]),
         ("step 0.4 + freezing + drag off + classic Verlet",
-         [*STEP_0_4, "repose.drag=false", CLASSIC_VERLET], [1, 2]),
+         [*STEP_0_4, DRAG_OFF, CLASSIC_VERLET], [1, 2]),
     ]),
     # The integrator at full stiffness, where contacts are most of the work:
     # classic velocity Verlet against the synchronized default, on quick's scene.
@@ -116,6 +118,16 @@ STUDIES = {
         ("quick scene, full E, step 0.3 Rayleigh", [FULL_E, *STEP_0_3], TEN_SEEDS),
         ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS),
         ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
+    ]),
+    # The shortcuts that keep full stiffness, together and the drag alone (the issue:
+    # "drag only where it changes the answer"): the step 0.4 with the drag off, ten
+    # seeds, against the reference and the step 0.4 alone, the `timestep` study's rows
+    # (the same labels, so one --cache file serves both). The drag off at the
+    # preset's step is the slowest row: three seeds, last.
+    "combined": (QUICK, FULL_E_REFERENCE, TEN_SEEDS, [
+        ("quick scene, full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, DRAG_OFF], TEN_SEEDS),
+        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS),
+        ("quick scene, full E, drag off", [FULL_E, DRAG_OFF], [1, 2, 3]),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and
@@ -135,9 +147,9 @@ STUDIES = {
         ("quick (E/1000)", [], [1, 2, 3]),
         # The shortcuts that keep the stiffness, together (the fastest inside the
         # spread on the E/1000 scene, `shortcuts` study), and each alone.
-        ("full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, "repose.drag=false"], [1, 2, 3, 4, 5]),
+        ("full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, DRAG_OFF], [1, 2, 3, 4, 5]),
         ("full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], [1, 2, 3]),
-        ("full E, drag off", [FULL_E, "repose.drag=false"], [1, 2, 3]),
+        ("full E, drag off", [FULL_E, DRAG_OFF], [1, 2, 3]),
         # Eq. 3.4 scales Γ, and the pull-off force with it, by s^(2/5): these keep both.
         ("quick scene, E/10, pull-off kept", pulloff_kept(0.1), [1, 2]),
         ("quick scene, E/100, pull-off kept", pulloff_kept(0.01), [1, 2]),
