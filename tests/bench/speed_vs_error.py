@@ -119,15 +119,14 @@ STUDIES = {
         ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS),
         ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
     ]),
-    # The shortcuts that keep full stiffness, together and the drag alone (the issue:
-    # "drag only where it changes the answer"): the step 0.4 with the drag off, ten
-    # seeds, against the reference and the step 0.4 alone, the `timestep` study's rows
-    # (the same labels, so one --cache file serves both). The drag off at the
-    # preset's step is the slowest row: three seeds, last.
+    # The shortcuts that keep full stiffness, together and each alone (the issue:
+    # "drag only where it changes the answer"), ten seeds a row. The reference and the
+    # step 0.4 alone are the `timestep` study's rows (the same labels, so one --cache
+    # file serves both).
     "combined": (QUICK, FULL_E_REFERENCE, TEN_SEEDS, [
         ("quick scene, full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, DRAG_OFF], TEN_SEEDS),
         ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS),
-        ("quick scene, full E, drag off", [FULL_E, DRAG_OFF], [1, 2, 3]),
+        ("quick scene, full E, drag off", [FULL_E, DRAG_OFF], TEN_SEEDS),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and
