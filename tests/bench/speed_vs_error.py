@@ -54,6 +54,9 @@ ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_P
 # Five seeds read the full-E pile's spread as 1.3 deg, ten as 2.5 (docs/performance.md,
 # forty-fifth round): a row that places a shortcut against that spread needs ten.
 TEN_SEEDS = list(range(1, 11))
+# A row of both the `timestep` and the `combined` study: one label, so one --cache
+# file serves both.
+STEP_0_4_FULL_E = ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS)
 
 
 def domain_box_above(floor_m):
@@ -116,16 +119,15 @@ STUDIES = {
     # below four contacts a moving grain), against the preset's 0.2.
     "timestep": (QUICK, FULL_E_REFERENCE, TEN_SEEDS, [
         ("quick scene, full E, step 0.3 Rayleigh", [FULL_E, *STEP_0_3], TEN_SEEDS),
-        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS),
+        STEP_0_4_FULL_E,
         ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
     ]),
     # The shortcuts that keep full stiffness, together and each alone (the issue:
-    # "drag only where it changes the answer"), ten seeds a row. The reference and the
-    # step 0.4 alone are the `timestep` study's rows (the same labels, so one --cache
-    # file serves both).
+    # "drag only where it changes the answer"), ten seeds a row, with the `timestep`
+    # study's reference and step 0.4.
     "combined": (QUICK, FULL_E_REFERENCE, TEN_SEEDS, [
         ("quick scene, full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, DRAG_OFF], TEN_SEEDS),
-        ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS),
+        STEP_0_4_FULL_E,
         ("quick scene, full E, drag off", [FULL_E, DRAG_OFF], TEN_SEEDS),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
