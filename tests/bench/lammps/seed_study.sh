@@ -14,6 +14,10 @@ here=$(cd "$(dirname "$0")" && pwd)
 first=${1:?first seed}
 last=${2:?last seed}
 jobs=${3:-2}
+if (( last < first )); then
+  echo "seed_study.sh: LAST ($last) must be at least FIRST ($first)" >&2
+  exit 2
+fi
 rows=$(mktemp)
 done_file=$(mktemp)
 total=$(( last - first + 1 ))
