@@ -5,7 +5,7 @@ writes the table of CPU time (one thread a run), speed-up and the change of angl
 bulk density against the seed-to-seed spread.
 
     tests/bench/speed_vs_error.py STUDY [--jobs 2] [--out docs/speed-vs-error-STUDY.md]
-                                        [--plot docs/speed-vs-error-STUDY.svg]
+                                        [--plot docs/speed-vs-error-STUDY.svg] [--budget MD]
     tests/bench/speed_vs_error.py STUDY --from-table docs/speed-vs-error-STUDY.md --plot docs/speed-vs-error-STUDY.svg
 
 Studies: `stiffness` (the small validation pile at E/1000, E/100, E/10, with and
@@ -13,7 +13,8 @@ without the rolling rescale), `shortcuts` (the quick preset: freezing, drag,
 step fraction, integrator), `integrator` (classic velocity Verlet against the
 synchronized default at full stiffness on quick's scene), `timestep` (a fixed 0.3 and
 0.4 of Rayleigh and EDEM's adaptive step against 0.2 there), `combined` (the step 0.4 of
-Rayleigh with the drag off at full stiffness, and each alone), `domain` (freezing for good:
+Rayleigh with the drag off at full stiffness, and each alone), `drag` (the same rows,
+five seeds each, for --budget: where each grain ended), `domain` (freezing for good:
 anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene), `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
 thesis scene at its own stiffness), `hopper` (a column's pour ended where it reaches
@@ -21,7 +22,9 @@ the hopper, repose.stop.stop_at_hopper, against the whole pour) and `hopper-full
 (the same at full stiffness on quick's scene under a 10 mm fall).
 Each run is one line of JSON in the --cache file, so a study can be stopped and
 resumed. The plot is Δ angle against speed-up with the reference's seed spread as a
-band; --from-table draws it from a table written before, without running anything."""
+band; --from-table draws it from a table written before, without running anything.
+--budget writes where the grains ended (created, removed past the platform's edge, in the
+pile, elsewhere), each against the reference seed by seed."""
 import argparse
 import concurrent.futures
 import html
@@ -54,9 +57,12 @@ ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_P
 # Five seeds read the full-E pile's spread as 1.3 deg, ten as 2.5 (docs/performance.md,
 # forty-fifth round): a row that places a shortcut against that spread needs ten.
 TEN_SEEDS = list(range(1, 11))
-# A row of both the `timestep` and the `combined` study: one label, so one --cache
-# file serves both.
-STEP_0_4_FULL_E = ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4], TEN_SEEDS)
+# Rows that more than one study runs (`timestep`, `combined`, `drag`): one label, so
+# one --cache file serves them all.
+STEP_0_4_FULL_E = ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4])
+DRAG_OFF_FULL_E = ("quick scene, full E, drag off", [FULL_E, DRAG_OFF])
+STEP_0_4_DRAG_OFF_FULL_E = ("quick scene, full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, DRAG_OFF])
+FIVE_SEEDS = TEN_SEEDS[:5]
 
 
 def domain_box_above(floor_m):
@@ -119,16 +125,23 @@ STUDIES = {
     # below four contacts a moving grain), against the preset's 0.2.
     "timestep": (QUICK, FULL_E_REFERENCE, TEN_SEEDS, [
         ("quick scene, full E, step 0.3 Rayleigh", [FULL_E, *STEP_0_3], TEN_SEEDS),
-        STEP_0_4_FULL_E,
+        (*STEP_0_4_FULL_E, TEN_SEEDS),
         ("quick scene, full E, EDEM's adaptive step", [FULL_E, *ADAPTIVE_STEP], [1, 2, 3]),
     ]),
     # The shortcuts that keep full stiffness, together and each alone (the issue:
     # "drag only where it changes the answer"), ten seeds a row, with the `timestep`
     # study's reference and step 0.4.
     "combined": (QUICK, FULL_E_REFERENCE, TEN_SEEDS, [
-        ("quick scene, full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, DRAG_OFF], TEN_SEEDS),
-        STEP_0_4_FULL_E,
-        ("quick scene, full E, drag off", [FULL_E, DRAG_OFF], TEN_SEEDS),
+        (*STEP_0_4_DRAG_OFF_FULL_E, TEN_SEEDS),
+        (*STEP_0_4_FULL_E, TEN_SEEDS),
+        (*DRAG_OFF_FULL_E, TEN_SEEDS),
+    ]),
+    # The same rows, five seeds each, run again for where each grain ended (--budget):
+    # without the drag the pile is 7% lighter at a fixed pour (`combined`).
+    "drag": (QUICK, FULL_E_REFERENCE, FIVE_SEEDS, [
+        (*DRAG_OFF_FULL_E, FIVE_SEEDS),
+        (*STEP_0_4_FULL_E, FIVE_SEEDS),
+        (*STEP_0_4_DRAG_OFF_FULL_E, FIVE_SEEDS),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and
@@ -184,10 +197,13 @@ def run(base, sets, seed, threads):
     if os.waitstatus_to_exitcode(status) != 0:
         return {"error": stderr.strip()}
     r = json.loads(stdout)
+    # The JSON mapping leaves out a count of zero.
+    count = lambda message, field: int(r[message].get(field, 0))
     return {"angle": r["repose"]["angle_of_repose_deg"], "mass": r["repose"]["pile_mass_kg"],
             "density": r["repose"]["bulk_density_kg_m3"], "wall": r["stats"]["wall_time_s"],
             "cpu": usage.ru_utime + usage.ru_stime,
-            "grains": int(r["repose"]["pile_particle_count"]), "steps": int(r["stats"]["steps"])}
+            "grains": count("repose", "pile_particle_count"), "steps": count("stats", "steps"),
+            "created": count("stats", "particles_created"), "deleted": count("stats", "particles_deleted")}
 
 
 def main():
@@ -197,6 +213,8 @@ def main():
     p.add_argument("--out", help="markdown table to write")
     p.add_argument("--cache", help="JSON lines of finished runs (default build/speed_vs_error_STUDY.jsonl)")
     p.add_argument("--plot", help="SVG of Δ angle against speed-up to write")
+    p.add_argument("--budget", metavar="MD", help="markdown table of where the grains ended to write "
+                   "(from the runs that recorded it)")
     p.add_argument("--from-table", metavar="MD", help="plot the rows of a table written by --out; runs nothing")
     a = p.parse_args()
     if a.from_table:
@@ -233,8 +251,9 @@ def main():
     def rows(label):
         return [done[(label, s)] for s in seeds(label) if "error" not in done[(label, s)]]
 
-    table = summarise([(label, rows(label), done[(label, seeds(label)[0])].get("error", ""))
-                       for label in [ref_label] + [v[0] for v in variants]])
+    runs = [(label, rows(label), done[(label, seeds(label)[0])].get("error", ""))
+            for label in [ref_label] + [v[0] for v in variants]]
+    table = summarise(runs)
     text = markdown(table)
     print(text)
     if a.out:
@@ -242,6 +261,11 @@ def main():
             f.write(f"<!-- generated by tests/bench/speed_vs_error.py {a.study} -->\n" + text)
     if a.plot:
         write_plot(a.study, table, a.plot)
+    if a.budget:
+        budget = budget_markdown(grain_budget(runs))
+        print(budget)
+        with open(a.budget, "w") as f:
+            f.write(f"<!-- generated by tests/bench/speed_vs_error.py {a.study} --budget -->\n" + budget)
 
 
 def summarise(runs):
@@ -265,6 +289,51 @@ def summarise(runs):
                       "angle_sd_deg": sd(angles), "d_angle_deg": mean(angles) - ref_angle, "mass_kg": mass,
                       "d_mass": mass / ref_mass - 1, "density_kg_m3": mean([r["density"] for r in rs])})
     return table
+
+
+BUDGET_PARTS = (("created", "created"), ("deleted", "removed"), ("grains", "in the pile"), ("elsewhere", "elsewhere"))
+
+
+def grain_budget(runs):
+    """runs as summarise's. Where each run's grains ended: created, removed (fallen past
+    the platform's edge: missed it from the hopper's corners, or bounced or rolled off),
+    in the resting pile, and elsewhere (the rest: in flight, moving, or on the platform
+    but not resting on it), as means over the label's runs that
+    carry the counts; each part's change against the reference is paired seed by seed
+    (a seed pours the same grains in every configuration), with the standard error of
+    those differences."""
+    def parts(r):
+        return {"created": r["created"], "deleted": r["deleted"], "grains": r["grains"],
+                "elsewhere": r["created"] - r["deleted"] - r["grains"]}
+    counted = [(label, {r["seed"]: parts(r) for r in rs if "created" in r}) for label, rs, _ in runs]
+    ref = counted[0][1]
+    table = []
+    for label, by_seed in counted:
+        row = {"label": label, "seeds": len(by_seed)}
+        paired = sorted(set(by_seed) & set(ref))
+        for key, _ in BUDGET_PARTS:
+            row[key] = statistics.fmean(p[key] for p in by_seed.values()) if by_seed else float("nan")
+            diffs = [by_seed[s][key] - ref[s][key] for s in paired]
+            row["d_" + key] = statistics.fmean(diffs) if diffs else float("nan")
+            row["se_" + key] = statistics.stdev(diffs) / math.sqrt(len(diffs)) if len(diffs) > 1 else float("nan")
+        row["paired"] = len(paired)
+        table.append(row)
+    return table
+
+
+def budget_markdown(table):
+    names = [name for _, name in BUDGET_PARTS]
+    lines = ["| configuration | seeds | " + " | ".join(f"{n} (grains)" for n in names) + " | "
+             + " | ".join(f"Δ {n}" for n in names) + " |", "|---|---|" + "---|" * (2 * len(names))]
+    for k, row in enumerate(table):
+        means = " | ".join(f"{row[key]:.1f}" if row["seeds"] else "–" for key, _ in BUDGET_PARTS)
+        if k == 0 or row["paired"] < 2:
+            changes = " | ".join("—" for _ in BUDGET_PARTS)
+        else:
+            changes = " | ".join(f"{row['d_' + key]:+.1f} ± {row['se_' + key]:.1f}" for key, _ in BUDGET_PARTS)
+        lines.append(f"| {row['label']} | {row['seeds']} | {means} | {changes} |")
+    return ("\n".join(lines) + "\n\nΔ: against the reference (the first row) seed by seed, "
+            "± the standard error of the paired differences.\n")
 
 
 def markdown(table):

@@ -43,6 +43,34 @@ class SpeedVsError(unittest.TestCase):
         self.assertIn("failed: overlap limit exceeded", sve.markdown(table).splitlines()[4])
         self.assertEqual(broken["seeds"], 0)
 
+    def test_a_label_means_one_configuration_in_every_study(self):
+        # One --cache file serves studies that share rows: a label keyed there must
+        # stand for the same scene and settings wherever it appears.
+        seen = {}
+        for study, (base, (ref_label, ref_sets), _, variants) in sve.STUDIES.items():
+            for label, sets, *rest in [(ref_label, ref_sets, None)] + list(variants):
+                config = (tuple(rest[1] if len(rest) > 1 else base), tuple(sets))
+                self.assertEqual(seen.setdefault(label, (study, config))[1], config, f"{label} in {study}")
+
+    def test_the_grain_budget_pairs_each_configuration_with_the_reference_seed_by_seed(self):
+        run = lambda seed, created, deleted, grains: {"seed": seed, "created": created, "deleted": deleted,
+                                                      "grains": grains}
+        reference = [run(1, 1500, 10, 1400), run(2, 1520, 12, 1410), run(3, 1490, 8, 1380)]
+        # Seed 3 of the shortcut is missing, and one older run carries no counts.
+        shortcut = [run(1, 1500, 60, 1350), run(2, 1520, 70, 1350), {"seed": 4, "grains": 1}]
+        ref, short = sve.grain_budget([("reference", reference, ""), ("shortcut", shortcut, "")])
+        self.assertEqual((ref["seeds"], short["seeds"], short["paired"]), (3, 2, 2))
+        self.assertAlmostEqual(ref["elsewhere"], (90 + 98 + 102) / 3, places=12)
+        self.assertAlmostEqual(short["d_deleted"], 54.0, places=12)  # +50 and +58
+        self.assertAlmostEqual(short["se_deleted"], 4.0, places=12)  # sd of (50, 58) over sqrt(2)
+        self.assertAlmostEqual(short["d_grains"], -55.0, places=12)  # -50 and -60
+        self.assertAlmostEqual(short["d_created"], 0.0, places=12)
+        self.assertAlmostEqual(short["d_elsewhere"], 1.0, places=12)  # -(54) - (-55)
+        lines = sve.budget_markdown([ref, short]).splitlines()
+        self.assertEqual(len(lines[0].split("|")), len(lines[2].split("|")))
+        self.assertIn("| +54.0 ± 4.0 |", lines[3])
+        self.assertIn("| — | — | — | — |", lines[2])
+
     def test_the_plot_draws_each_configuration_of_the_reference_scene_inside_or_outside_the_band(self):
         for study in sve.STUDIES:
             table = sve.read_markdown(committed(study))
