@@ -25,6 +25,9 @@ struct Bodies {
   std::vector<double> inv_mass;     // 1 / mass: the step and the contacts multiply, not divide
   std::vector<double> inv_inertia;  // 1 / scalar moment of inertia (mean principal moment)
   std::vector<double> volume_radius;  // radius of the sphere of equal volume (drag)
+  // The drag's factor of the last refresh (Drag::factor_n_s_m: the force is it
+  // times v_air - v), held for SimulationConfig::drag_refresh_steps steps.
+  std::vector<double> drag_factor_n_s_m;
   std::vector<Motion> motion;
   std::vector<uint32_t> first_sphere, sphere_count;
   std::vector<uint32_t> type;  // particle type index (for output and metrics)

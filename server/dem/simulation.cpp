@@ -285,9 +285,13 @@ struct ForceReduction {
   Vec3 gravity;
   bool drag_enabled;
   Drag drag;
+  // The drag's factor, held between refreshes (SimulationConfig::drag_refresh_steps)
+  // as reduce_lanes holds it.
+  double* drag_factor_n_s_m;
+  bool refresh_drag;
 
   ForceReduction(const Pass* team_passes, int threads, Bodies& bodies, const Vec3* vel_seen_m_s,
-                 const SimulationConfig& config)
+                 const SimulationConfig& config, bool refresh_drag_now)
       : team(team_passes),
         team_size(threads),
         mass(bodies.mass.data()),
@@ -298,7 +302,9 @@ struct ForceReduction {
         torque(bodies.torque.data()),
         gravity(config.gravity_m_s2),
         drag_enabled(config.drag_enabled),
-        drag(config.drag) {
+        drag(config.drag),
+        drag_factor_n_s_m(bodies.drag_factor_n_s_m.data()),
+        refresh_drag(refresh_drag_now) {
     for (int k = 0; k < kThreads; ++k) fixed[k] = team_passes[k];
   }
 
@@ -316,7 +322,12 @@ struct ForceReduction {
       pass.torque[b].setZero();
     }
     f += mass[b] * gravity;
-    if (drag_enabled) f += drag.force(vel_seen[b], volume_radius[b]);
+    if (drag_enabled) {
+      // Drag::force, its factor held between refreshes.
+      const Vec3 u = drag.air_velocity_m_s() - vel_seen[b];
+      if (refresh_drag) drag_factor_n_s_m[b] = drag.factor_n_s_m(u.squaredNorm(), volume_radius[b]);
+      f += drag_factor_n_s_m[b] * u;
+    }
     force[b] = f;
     torque[b] = t;
     return f + t + pos[b];
@@ -332,9 +343,10 @@ struct ForceReduction {
 // ForceReduction's skip left, and 0 + a touched lane is that lane. The same
 // bits, and no pass that only clears (gcc made those memset calls). Returns the
 // sum of the forces, torques and positions, finite exactly when they all are.
+// The drag's factor is each body's held one, computed again where refresh_drag says.
 template <class Pass>
 double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* vel_seen, const double* lane_weight,
-                    const SimulationConfig& config, size_t begin, size_t end) {
+                    const SimulationConfig& config, bool refresh_drag, size_t begin, size_t end) {
   double* const force = bodies.force.data()->data();
   double* const torque = bodies.torque.data()->data();
   const double* const pos = bodies.pos.data()->data();
@@ -388,19 +400,30 @@ double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* v
   for (size_t k = lane_begin; k < lane_end; ++k) force[k] += lane_weight[k];
   if (config.drag_enabled) {
     // Drag::force body by body, its 3-vectors as flat doubles so that the loops
-    // vectorise over bodies: the same operations in the same order. The power,
-    // a chain of about forty dependent operations, has a loop of its own over a
-    // chunk's Re^2: inside the loop that also gathers the velocities and adds
-    // the forces, fewer bodies' chains overlapped (the drag 22% cheaper on
-    // falling grains, `quick` 4% faster on one thread: docs/performance.md,
-    // thirty-ninth round).
+    // vectorise over bodies: the same operations in the same order. Each body's
+    // factor is held between refreshes (SimulationConfig::drag_refresh_steps).
     const Drag drag(config.drag);
     const Vec3 air = drag.air_velocity_m_s();
     const double* const vel = vel_seen->data();
     const double* const radius = bodies.volume_radius.data();
+    double* const held_factor = bodies.drag_factor_n_s_m.data();
+    if (!refresh_drag) {
+#pragma omp simd
+      for (size_t b = begin; b < end; ++b) {
+        const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
+        force[3 * b] += held_factor[b] * ux;
+        force[3 * b + 1] += held_factor[b] * uy;
+        force[3 * b + 2] += held_factor[b] * uz;
+      }
+    }
+    // A refresh: the power, a chain of about forty dependent operations, has a
+    // loop of its own over a chunk's Re^2: inside the loop that also gathers the
+    // velocities and adds the forces, fewer bodies' chains overlapped (the drag 22%
+    // cheaper on falling grains, `quick` 4% faster on one thread:
+    // docs/performance.md, thirty-ninth round).
     constexpr size_t kChunk = 256;
     alignas(32) double re2[kChunk], re_power[kChunk] = {};
-    for (size_t first = begin; first < end; first += kChunk) {
+    for (size_t first = begin; refresh_drag && first < end; first += kChunk) {
       const size_t count = std::min(kChunk, end - first);
       double largest_re2 = 0.0;
 #pragma omp simd reduction(max : largest_re2)
@@ -423,10 +446,10 @@ double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* v
       for (size_t i = 0; i < count; ++i) {
         const size_t b = first + i;
         const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
-        const double factor = drag.factor_n_s_m((ux * ux + uy * uy) + uz * uz, radius[b], re2[i], re_power[i]);
-        force[3 * b] += factor * ux;
-        force[3 * b + 1] += factor * uy;
-        force[3 * b + 2] += factor * uz;
+        held_factor[b] = drag.factor_n_s_m((ux * ux + uy * uy) + uz * uz, radius[b], re2[i], re_power[i]);
+        force[3 * b] += held_factor[b] * ux;
+        force[3 * b + 1] += held_factor[b] * uy;
+        force[3 * b + 2] += held_factor[b] * uz;
       }
     }
   }
@@ -469,6 +492,9 @@ uint32_t Simulation::push_body(const Vec3& pos_m, const Vec3& vel_m_s, const Qua
   bodies_.inv_mass.push_back(1.0 / mass_kg);
   bodies_.inv_inertia.push_back(1.0 / scalar_inertia(inertia));
   bodies_.volume_radius.push_back(volume_radius_m);
+  const Drag drag(config_.drag);
+  bodies_.drag_factor_n_s_m.push_back(
+      drag.factor_n_s_m((drag.air_velocity_m_s() - vel_m_s).squaredNorm(), volume_radius_m));
   bodies_.motion.push_back(motion);
   bodies_.first_sphere.push_back(static_cast<uint32_t>(spheres_.size()));
   bodies_.sphere_count.push_back(static_cast<uint32_t>(members_body_frame.size()));
@@ -673,6 +699,8 @@ void Simulation::compute_forces(bool closing_kick) {
   // of the full-step velocities for synchronized Verlet, which step's drift pass
   // formed, the bodies' own (the half-step ones) otherwise.
   const bool estimate = config_.synchronized_verlet && forces_ready_;
+  // The drag's held factors are computed again every drag_refresh_steps steps.
+  const bool refresh_drag = config_.drag_refresh_steps <= 1 || stats_.steps % config_.drag_refresh_steps == 0;
   const int threads = step_threads();
   const std::vector<Vec3>& vel_seen = estimate ? vel_est_ : bodies_.vel;
   const std::vector<Vec3>& omega_seen = estimate ? omega_est_ : bodies_.omega;
@@ -915,7 +943,7 @@ void Simulation::compute_forces(bool closing_kick) {
     // kick each body as soon as its force is whole (Simulation::step).
     auto reduce = [&]<int kThreads>() {
       const ForceReduction<ThreadForcePass, kThreads> body_force(thread_pass_.data(), threads, bodies_,
-                                                                 vel_seen.data(), config_);
+                                                                 vel_seen.data(), config_, refresh_drag);
       const KickArrays kick(bodies_);
       Vec3 health_sum = Vec3::Zero();
       for (int part = 0; part < 2; ++part) {
@@ -933,7 +961,7 @@ void Simulation::compute_forces(bool closing_kick) {
       for (int part = 0; part < 2; ++part) {
         const IndexRange bodies = thread_range(body_bounds, threads, tid, part);
         health += reduce_lanes(thread_pass_.data(), threads, bodies_, vel_seen.data(), lane_weight_.data(), config_,
-                               bodies.begin, bodies.end);
+                               refresh_drag, bodies.begin, bodies.end);
         if (closing_kick) kick_lanes(lanes, bodies.begin, bodies.end, dt);
       }
       team_barrier();
@@ -1187,6 +1215,7 @@ void Simulation::keep_bodies_in_order(const std::vector<uint32_t>& order) {
     kept_bodies.inv_mass.push_back(bodies_.inv_mass[b]);
     kept_bodies.inv_inertia.push_back(bodies_.inv_inertia[b]);
     kept_bodies.volume_radius.push_back(bodies_.volume_radius[b]);
+    kept_bodies.drag_factor_n_s_m.push_back(bodies_.drag_factor_n_s_m[b]);
     kept_bodies.motion.push_back(bodies_.motion[b]);
     kept_bodies.first_sphere.push_back(static_cast<uint32_t>(kept_spheres.pos.size()));
     kept_bodies.sphere_count.push_back(bodies_.sphere_count[b]);
@@ -1400,7 +1429,7 @@ void Simulation::state_fields(Self& self, Archive& ar) {
   auto& b = self.bodies_;
   auto& s = self.spheres_;
   ar(b.pos, b.vel, b.force, b.torque, b.omega, b.ang_mom, b.orientation, b.inertia, b.mass, b.volume_radius, b.motion,
-     b.first_sphere, b.sphere_count, b.type, b.id);
+     b.first_sphere, b.sphere_count, b.type, b.id, b.drag_factor_n_s_m);
   ar(s.pos, s.offset, s.radius, s.body, s.material);
   ar(self.wall_histories_, self.vel_est_, self.omega_est_, self.stats_, self.forces_ready_, self.energy_reference_j_,
      self.energy_scale_j_, self.wake_speed_m_s_, self.next_body_id_, self.wake_, self.config_.time_step_s,
@@ -1436,7 +1465,7 @@ void Simulation::load_state(StateReader& in) {
   const auto& s = spheres_;
   auto all_of_size = [](size_t n, const auto&... arrays) { return ((arrays.size() == n) && ...); };
   if (!all_of_size(b.pos.size(), b.vel, b.force, b.torque, b.omega, b.ang_mom, b.orientation, b.inertia, b.mass,
-                   b.volume_radius, b.motion, b.first_sphere, b.sphere_count, b.type, b.id) ||
+                   b.volume_radius, b.motion, b.first_sphere, b.sphere_count, b.type, b.id, b.drag_factor_n_s_m) ||
       !all_of_size(s.pos.size(), s.offset, s.radius, s.body, s.material)) {
     throw CheckpointError("checkpoint is corrupt: body or sphere arrays differ in length");
   }

@@ -25,6 +25,16 @@ struct SimulationConfig {
   Vec3 gravity_m_s2 = Vec3(0.0, 0.0, -9.81);
   bool drag_enabled = false;
   DragParams drag;
+  /// The drag's factor (eqs. 2.22-2.23: the force is the factor times v_air - v)
+  /// depends on the speed through Re alone, whose Schiller-Naumann power, a
+  /// logarithm and an exponential a body, was a quarter of a full-stiffness pour's
+  /// time on one thread. A falling grain's Re moves by a part in 10^5 a step (its
+  /// velocity relaxes over v_t/g, 0.2-0.3 s, against steps of 10^-7 to 10^-6 s),
+  /// so each body's factor is computed every this many steps and held in between;
+  /// the force's direction and the speed it multiplies follow every step
+  /// (docs/performance.md, forty-seventh round). 1: the factor every step, the
+  /// same bits as before it was held.
+  uint32_t drag_refresh_steps = 1;
   contact::ContactOptions contact;
   /// Velocity-dependent forces (damping, drag) see the full-step velocity
   /// estimate v(n+1/2) + dt/2 a(n) instead of the half-step velocity, so they are

@@ -87,6 +87,7 @@ void default_numerics(v1::Numerics& n) {
   if (!n.has_adaptive_time_step_fraction()) n.set_adaptive_time_step_fraction(0.0);
   if (!n.has_adaptive_coordination()) n.set_adaptive_coordination(4.0);
   if (!n.has_reorder_interval_builds()) n.set_reorder_interval_builds(20);
+  if (!n.has_drag_refresh_steps()) n.set_drag_refresh_steps(16);
 }
 
 void check_material(const std::string& path, const v1::Material& m) {
@@ -114,6 +115,7 @@ void check_numerics(const std::string& path, const v1::Numerics& n) {
   check_range(path + ".adaptive_time_step_fraction", n.adaptive_time_step_fraction(), {0.0, 1.0, false, false, "of the Rayleigh step"});
   check_range(path + ".adaptive_coordination", n.adaptive_coordination(), {0.0, 12.0, true, false, "contacts per particle"});
   check_range(path + ".reorder_interval_builds", n.reorder_interval_builds(), {0.0, 1e6, false, false, "neighbor-list builds (0: never)"});
+  check_range(path + ".drag_refresh_steps", n.drag_refresh_steps(), {1.0, 1000.0, false, false, "steps (1: every step)"});
   if (n.adaptive_time_step_fraction() > 0.0 && n.adaptive_time_step_fraction() < n.time_step_fraction()) {
     throw SpecError(path + ".adaptive_time_step_fraction",
                     path + ".adaptive_time_step_fraction = " + fmt(n.adaptive_time_step_fraction()) +
@@ -209,6 +211,7 @@ dem::SimulationConfig base_sim_config(const v1::ContactModel& contact, const v1:
   sim.synchronized_verlet = contact.integrator() != v1::INTEGRATOR_VELOCITY_VERLET;
   sim.max_overlap_ratio = n.max_overlap_ratio();
   sim.threads = static_cast<int>(n.threads());
+  sim.drag_refresh_steps = n.drag_refresh_steps();
   return sim;
 }
 

@@ -203,14 +203,17 @@ BENCHMARK(BM_FrozenBed)->ArgNames({"particles"})->Arg(10000)->Unit(benchmark::kM
 // the rows and the rebuilds are the work): `count` spheres 3 r apart on a cubic
 // lattice, falling at 0.5 m/s. `lanes`: SimulationConfig::lane_passes, the
 // per-body passes over flat lanes (1) or body by body (0), the same bits
-// (docs/performance.md, sixteenth round). `drag`: air drag on (1), as in the
-// presets, whose cost a falling grain's step then mostly is (thirty-ninth round).
+// (docs/performance.md, sixteenth round). `drag`: air drag off (0), or on with its
+// factor computed every `drag` steps (SimulationConfig::drag_refresh_steps): 1,
+// every step, whose cost a falling grain's step then mostly is (thirty-ninth
+// round); 16, the specs' default since the forty-seventh round.
 void BM_FallingGrains(benchmark::State& state) {
   const auto count = static_cast<size_t>(state.range(0));
   SimulationConfig c;
   c.threads = 1;
   c.lane_passes = state.range(1) != 0;
   c.drag_enabled = state.range(2) != 0;
+  c.drag_refresh_steps = static_cast<uint32_t>(std::max<int64_t>(1, state.range(2)));
   Simulation sim = ice_scene(c);
   const int side = static_cast<int>(std::ceil(std::cbrt(static_cast<double>(count))));
   for (size_t k = 0; k < count; ++k) {
@@ -226,8 +229,11 @@ BENCHMARK(BM_FallingGrains)
     ->Args({10000, 0, 0})
     ->Args({10000, 1, 0})
     ->Args({10000, 1, 1})
+    ->Args({10000, 1, 16})
+    ->Args({10000, 0, 16})
     ->Args({1000, 1, 0})
     ->Args({1000, 1, 1})
+    ->Args({1000, 1, 16})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(1.0);
 

@@ -146,6 +146,16 @@ TEST(Spec, ReorderIntervalDefaultsToTwentyBuildsAndReachesTheRepose) {
   EXPECT_NE(r.find("allowed [0, 1e+06]"), std::string::npos) << r;
 }
 
+TEST(Spec, DragRefreshDefaultsToSixteenStepsReachesTheReposeAndRefusesZero) {
+  auto spec = jobs::parse_spec_json(jobs::presets().at("quick"));
+  EXPECT_EQ(jobs::to_repose_scene(jobs::canonicalize(spec), nullptr, "").sim.drag_refresh_steps, 16u);
+  ASSERT_EQ(jobs::set_field(spec, "repose.numerics.drag_refresh_steps", "1"), "");
+  EXPECT_EQ(jobs::to_repose_scene(jobs::canonicalize(spec), nullptr, "").sim.drag_refresh_steps, 1u);
+  const auto r = refusal_field(jobs::presets().at("quick"), {{"repose.numerics.drag_refresh_steps", "0"}});
+  EXPECT_EQ(r.substr(0, r.find(" |")), "repose.numerics.drag_refresh_steps") << r;
+  EXPECT_NE(r.find("allowed [1, 1000] steps"), std::string::npos) << r;
+}
+
 TEST(FieldPath, SetsNumbersEnumsAndNestedFields) {
   v1::JobSpec spec;
   EXPECT_EQ(jobs::set_field(spec, "impact.normal_speed_m_s", "1.5"), "");

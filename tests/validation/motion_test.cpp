@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <optional>
 #include <random>
@@ -49,6 +50,73 @@ TEST(Drag, TerminalSpeedOfEachThesisSize) {
     const int steps = static_cast<int>(15.0 * v_t / 9.81 / c.time_step_s);
     for (int i = 0; i < steps; ++i) sim.step();
     EXPECT_NEAR(-sim.bodies().vel[0].z(), v_t, 0.01 * v_t) << "R = " << r;
+  }
+}
+
+namespace {
+// Speed after falling `height_m` from rest under gravity and eq. 2.23's drag,
+// integrated here by classical Runge-Kutta on a step a tenth of the scene's.
+double speed_after_fall(double r, double density, double height_m) {
+  const double rho_air = 1.351, mu_air = 16.55e-6, g = 9.81;
+  const double mass = density * 4.0 / 3.0 * kPi * r * r * r;
+  auto accel = [&](double v) {
+    const double re = rho_air * v * 2.0 * r / mu_air;
+    const double cd = re <= 0.5 ? 24.0 / re : re < 1000.0 ? 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687)) : 0.44;
+    return v <= 0.0 ? g : g - 0.5 * rho_air * cd * kPi * r * r * v * v / mass;
+  };
+  const double h = 2.4e-7;
+  double z = 0.0, v = 0.0;
+  while (true) {
+    const double k1v = accel(v), k1z = v;
+    const double k2v = accel(v + 0.5 * h * k1v), k2z = v + 0.5 * h * k1v;
+    const double k3v = accel(v + 0.5 * h * k2v), k3z = v + 0.5 * h * k2v;
+    const double k4v = accel(v + h * k3v), k4z = v + h * k3v;
+    const double z_next = z + h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z);
+    const double v_next = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    if (z_next >= height_m) return v + (v_next - v) * (height_m - z) / (z_next - z);
+    z = z_next;
+    v = v_next;
+  }
+}
+
+// The same fall in a Simulation with the drag's factor refreshed every
+// `refresh_steps` steps, on quick's step at E/1000 (2.4 us).
+double simulated_speed_after_fall(double r, double height_m, uint32_t refresh_steps) {
+  SimulationConfig c;
+  c.drag_enabled = true;
+  c.drag_refresh_steps = refresh_steps;
+  c.time_step_s = 2.4e-6;
+  c.energy_check_interval_steps = 0;
+  Simulation sim(c, InteractionTable({kIce}));
+  sim.add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0);
+  double z = 0.0, v = 0.0;
+  while (true) {
+    sim.step();
+    const double z_next = -sim.bodies().pos[0].z(), v_next = -sim.bodies().vel[0].z();
+    if (z_next >= height_m) return v + (v_next - v) * (height_m - z) / (z_next - z);
+    z = z_next;
+    v = v_next;
+  }
+}
+}  // namespace
+
+// The drag's factor held for 16 steps (the specs' default drag_refresh_steps)
+// against the closed-form fall through quick's 20 mm: a falling grain's Re moves
+// by a part in 10^5 a step, so a factor 16 steps old moves the speed at the
+// platform by about 10^-5 of itself (4-8 10^-6 here). The drag takes 2.6-6.8% off
+// the free-fall speed, so the bound on the holding, 5 10^-5, is a five-hundredth
+// of the drag's effect; a factor held 1,000 steps would break it.
+TEST(Drag, AFactorHeldSixteenStepsFallsAsTheClosedFormDoes) {
+  for (double r : {225e-6, 300e-6, 415e-6}) {  // table 3.1's smallest, middle, largest
+    const double reference = speed_after_fall(r, 920.0, 0.02);
+    const double free_fall = std::sqrt(2.0 * 9.81 * 0.02);
+    ASSERT_LT(reference, 0.975 * free_fall) << "R = " << r;  // the drag matters here
+    const double every_step = simulated_speed_after_fall(r, 0.02, 1);
+    const double held = simulated_speed_after_fall(r, 0.02, 16);
+    EXPECT_NEAR(every_step, reference, 1e-5 * reference) << "R = " << r;
+    EXPECT_NEAR(held, reference, 5e-5 * reference) << "R = " << r;
+    EXPECT_NEAR(held, every_step, 5e-5 * reference) << "R = " << r;
+    std::printf("R = %g m: closed form %.7f, every step %.7f, held 16 %.7f m/s\n", r, reference, every_step, held);
   }
 }
 
