@@ -14,7 +14,8 @@ step fraction, integrator), `integrator` (classic velocity Verlet against the
 synchronized default at full stiffness on quick's scene), `timestep` (a fixed 0.3 and
 0.4 of Rayleigh and EDEM's adaptive step against 0.2 there), `combined` (the step 0.4 of
 Rayleigh with the drag off at full stiffness, and each alone), `drag` (the same rows,
-five seeds each, for --budget: where each grain ended), `domain` (freezing for good:
+five seeds each, for --budget: where each grain ended), `drag-refresh` (the drag's factor
+held 16 steps against computed every step, at full stiffness), `domain` (freezing for good:
 anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene), `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
 thesis scene at its own stiffness), `hopper` (a column's pour ended where it reaches
@@ -53,6 +54,10 @@ FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
 STEP_0_3 = ["repose.numerics.time_step_fraction=0.3", FIVE_STEPS_PER_CONTACT]
 STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 DRAG_OFF = "repose.drag=false"
+# The drag's factor computed every step (as before the forty-seventh round) or held
+# 16 steps (the default since).
+DRAG_EVERY_STEP = "repose.numerics.drag_refresh_steps=1"
+DRAG_HELD_16 = "repose.numerics.drag_refresh_steps=16"
 ADAPTIVE_STEP = ["repose.numerics.adaptive_time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
 # Five seeds read the full-E pile's spread as 1.3 deg, ten as 2.5 (docs/performance.md,
 # forty-fifth round): a row that places a shortcut against that spread needs ten.
@@ -142,6 +147,11 @@ STUDIES = {
         (*DRAG_OFF_FULL_E, FIVE_SEEDS),
         (*STEP_0_4_FULL_E, FIVE_SEEDS),
         (*STEP_0_4_DRAG_OFF_FULL_E, FIVE_SEEDS),
+    ]),
+    # The drag's factor held 16 steps against computed every step, at full stiffness
+    # on quick's scene (a falling grain's Re moves by a part in 10^5 a step).
+    "drag-refresh": (QUICK, ("quick scene, full E, drag every step", [FULL_E, DRAG_EVERY_STEP]), FIVE_SEEDS, [
+        ("quick scene, full E, drag held 16 steps", [FULL_E, DRAG_HELD_16], FIVE_SEEDS),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and
