@@ -28,9 +28,9 @@ struct SimulationConfig {
   /// The drag's factor (eqs. 2.22-2.23: the force is the factor times v_air - v)
   /// depends on the speed through Re alone, whose Schiller-Naumann power, a
   /// logarithm and an exponential a body, was a quarter of a full-stiffness pour's
-  /// time on one thread. A falling grain's Re moves by a part in 10^5 a step (its
-  /// velocity relaxes over v_t/g, 0.2-0.3 s, against steps of 10^-7 to 10^-6 s),
-  /// so each body's factor is computed every this many steps and held in between;
+  /// time on one thread. A falling grain's Re moves by 10^-5 of itself a step or
+  /// less (its velocity relaxes over v_t/g, 0.2-0.3 s, against steps of 10^-7 to
+  /// 10^-6 s), so each body's factor is computed every this many steps and held;
   /// the force's direction and the speed it multiplies follow every step
   /// (docs/performance.md, forty-seventh round). 1: the factor every step, the
   /// same bits as before it was held.

@@ -15,7 +15,8 @@ synchronized default at full stiffness on quick's scene), `timestep` (a fixed 0.
 0.4 of Rayleigh and EDEM's adaptive step against 0.2 there), `combined` (the step 0.4 of
 Rayleigh with the drag off at full stiffness, and each alone), `drag` (the same rows,
 five seeds each, for --budget: where each grain ended), `drag-refresh` (the drag's factor
-held 16 steps against computed every step, at full stiffness), `domain` (freezing for good:
+held 16 steps against computed every step, at full stiffness, alone and with the 0.4
+step), `domain` (freezing for good:
 anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene), `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
 thesis scene at its own stiffness), `hopper` (a column's pour ended where it reaches
@@ -149,9 +150,10 @@ STUDIES = {
         (*STEP_0_4_DRAG_OFF_FULL_E, FIVE_SEEDS),
     ]),
     # The drag's factor held 16 steps against computed every step, at full stiffness
-    # on quick's scene (a falling grain's Re moves by a part in 10^5 a step).
+    # on quick's scene (a falling grain's Re moves by 10^-6 of itself a step there).
     "drag-refresh": (QUICK, ("quick scene, full E, drag every step", [FULL_E, DRAG_EVERY_STEP]), FIVE_SEEDS, [
         ("quick scene, full E, drag held 16 steps", [FULL_E, DRAG_HELD_16], FIVE_SEEDS),
+        ("quick scene, full E, step 0.4 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_4, DRAG_HELD_16], FIVE_SEEDS),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and

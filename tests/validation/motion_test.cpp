@@ -102,8 +102,9 @@ double simulated_speed_after_fall(double r, double height_m, uint32_t refresh_st
 
 // The drag's factor held for 16 steps (the specs' default drag_refresh_steps)
 // against the closed-form fall through quick's 20 mm: a falling grain's Re moves
-// by a part in 10^5 a step, so a factor 16 steps old moves the speed at the
-// platform by about 10^-5 of itself (4-8 10^-6 here). The drag takes 2.6-6.8% off
+// by 4 10^-5 of itself a step here (g dt / v at 0.6 m/s), so a factor 16 steps
+// old moves the speed at the platform by about 10^-5 of itself (4-8 10^-6 here),
+// on quick's step, 32 times full stiffness's. The drag takes 2.6-6.8% off
 // the free-fall speed, so the bound on the holding, 5 10^-5, is a five-hundredth
 // of the drag's effect; a factor held 1,000 steps would break it.
 TEST(Drag, AFactorHeldSixteenStepsFallsAsTheClosedFormDoes) {
