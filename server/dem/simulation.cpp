@@ -407,50 +407,48 @@ double reduce_lanes(const Pass* team, int threads, Bodies& bodies, const Vec3* v
     const double* const vel = vel_seen->data();
     const double* const radius = bodies.volume_radius.data();
     double* const held_factor = bodies.drag_factor_n_s_m.data();
-    if (!refresh_drag) {
-#pragma omp simd
-      for (size_t b = begin; b < end; ++b) {
-        const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
-        force[3 * b] += held_factor[b] * ux;
-        force[3 * b + 1] += held_factor[b] * uy;
-        force[3 * b + 2] += held_factor[b] * uz;
-      }
-    }
-    // A refresh: the power, a chain of about forty dependent operations, has a
-    // loop of its own over a chunk's Re^2: inside the loop that also gathers the
-    // velocities and adds the forces, fewer bodies' chains overlapped (the drag 22%
+    // A refresh computes the factors: the power, a chain of about forty dependent
+    // operations, has a loop of its own over a chunk's Re^2: inside the loop that
+    // also gathers the velocities, fewer bodies' chains overlapped (the drag 22%
     // cheaper on falling grains, `quick` 4% faster on one thread:
     // docs/performance.md, thirty-ninth round).
-    constexpr size_t kChunk = 256;
-    alignas(32) double re2[kChunk], re_power[kChunk] = {};
-    for (size_t first = begin; refresh_drag && first < end; first += kChunk) {
-      const size_t count = std::min(kChunk, end - first);
-      double largest_re2 = 0.0;
+    if (refresh_drag) {
+      constexpr size_t kChunk = 256;
+      alignas(32) double re2[kChunk], re_power[kChunk] = {};
+      for (size_t first = begin; first < end; first += kChunk) {
+        const size_t count = std::min(kChunk, end - first);
+        double largest_re2 = 0.0;
 #pragma omp simd reduction(max : largest_re2)
-      for (size_t i = 0; i < count; ++i) {
-        const size_t b = first + i;
-        const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
-        re2[i] = drag.reynolds2((ux * ux + uy * uy) + uz * uz, radius[b]);
-        largest_re2 = std::max(largest_re2, re2[i]);
-      }
-      // The factor reads the power only past Stokes' limit: a chunk all within it
-      // (grains at rest in a pile, side by side in the rows' order) needs none, and
-      // its lanes select the last values (zeros at first) away. The thesis run's
-      // last pile steps 4.5% faster on two threads (docs/performance.md, fortieth
-      // round); a pour's falling grains pay one maximum a chunk.
-      if (Drag::past_stokes(largest_re2)) {
+        for (size_t i = 0; i < count; ++i) {
+          const size_t b = first + i;
+          const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
+          re2[i] = drag.reynolds2((ux * ux + uy * uy) + uz * uz, radius[b]);
+          largest_re2 = std::max(largest_re2, re2[i]);
+        }
+        // The factor reads the power only past Stokes' limit: a chunk all within it
+        // (grains at rest in a pile, side by side in the rows' order) needs none, and
+        // its lanes select the last values (zeros at first) away. The thesis run's
+        // last pile steps 4.5% faster on two threads (docs/performance.md, fortieth
+        // round); a pour's falling grains pay one maximum a chunk.
+        if (Drag::past_stokes(largest_re2)) {
 #pragma omp simd
-        for (size_t i = 0; i < count; ++i) re_power[i] = Drag::power(re2[i]);
-      }
+          for (size_t i = 0; i < count; ++i) re_power[i] = Drag::power(re2[i]);
+        }
 #pragma omp simd
-      for (size_t i = 0; i < count; ++i) {
-        const size_t b = first + i;
-        const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
-        held_factor[b] = drag.factor_n_s_m((ux * ux + uy * uy) + uz * uz, radius[b], re2[i], re_power[i]);
-        force[3 * b] += held_factor[b] * ux;
-        force[3 * b + 1] += held_factor[b] * uy;
-        force[3 * b + 2] += held_factor[b] * uz;
+        for (size_t i = 0; i < count; ++i) {
+          const size_t b = first + i;
+          const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
+          held_factor[b] = drag.factor_n_s_m((ux * ux + uy * uy) + uz * uz, radius[b], re2[i], re_power[i]);
+        }
       }
+    }
+    // Every step: the held factor times this step's relative velocity.
+#pragma omp simd
+    for (size_t b = begin; b < end; ++b) {
+      const double ux = air.x() - vel[3 * b], uy = air.y() - vel[3 * b + 1], uz = air.z() - vel[3 * b + 2];
+      force[3 * b] += held_factor[b] * ux;
+      force[3 * b + 1] += held_factor[b] * uy;
+      force[3 * b + 2] += held_factor[b] * uz;
     }
   }
   double health = 0.0;

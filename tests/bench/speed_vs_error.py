@@ -310,10 +310,9 @@ def grain_budget(runs):
     """runs as summarise's. Where each run's grains ended: created, removed (fallen past
     the platform's edge: missed it from the hopper's corners, or bounced or rolled off),
     in the resting pile, and elsewhere (the rest: in flight, moving, or on the platform
-    but not resting on it), as means over the label's runs that
-    carry the counts; each part's change against the reference is paired seed by seed
-    (a seed pours the same grains in every configuration), with the standard error of
-    those differences."""
+    but not resting on it), as means over the label's runs that carry the counts; each
+    part's change against the reference is paired seed by seed (a seed pours the same
+    grains in every configuration), with the standard error of those differences."""
     def parts(r):
         return {"created": r["created"], "deleted": r["deleted"], "grains": r["grains"],
                 "elsewhere": r["created"] - r["deleted"] - r["grains"]}

@@ -18,20 +18,22 @@ namespace {
 const MaterialProps kIce{"ice", 9.7e9, 0.31, 920.0};
 const MaterialProps kAsa{"asa", 2.0e9, 0.35, 1070.0};
 
-// Terminal speed from m g = 0.5 rho C_D(Re) pi R^2 v^2 with eq. 2.23 written out
-// here again, solved by bisection.
+// Still air's drag on a sphere of radius r falling at v > 0, 0.5 rho C_D(Re) pi
+// R^2 v^2 with eq. 2.23 written out here again.
+double drag_force_n(double r, double v) {
+  const double rho_air = 1.351, mu_air = 16.55e-6;
+  const double re = rho_air * v * 2.0 * r / mu_air;
+  const double cd = re <= 0.5 ? 24.0 / re : re < 1000.0 ? 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687)) : 0.44;
+  return 0.5 * rho_air * cd * kPi * r * r * v * v;
+}
+
+// Terminal speed from m g = drag_force_n, solved by bisection.
 double terminal_speed(double r, double density) {
-  const double rho_air = 1.351, mu_air = 16.55e-6, g = 9.81;
-  const double weight = density * 4.0 / 3.0 * kPi * r * r * r * g;
-  auto drag = [&](double v) {
-    const double re = rho_air * v * 2.0 * r / mu_air;
-    const double cd = re <= 0.5 ? 24.0 / re : re < 1000.0 ? 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687)) : 0.44;
-    return 0.5 * rho_air * cd * kPi * r * r * v * v;
-  };
+  const double weight = density * 4.0 / 3.0 * kPi * r * r * r * 9.81;
   double lo = 0.0, hi = 100.0;
   for (int i = 0; i < 200; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (drag(mid) < weight ? lo : hi) = mid;
+    (drag_force_n(r, mid) < weight ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
 }
@@ -54,16 +56,12 @@ TEST(Drag, TerminalSpeedOfEachThesisSize) {
 }
 
 namespace {
-// Speed after falling `height_m` from rest under gravity and eq. 2.23's drag,
+// Speed after falling `height_m` from rest under gravity and drag_force_n,
 // integrated here by classical Runge-Kutta on a step a tenth of the scene's.
 double speed_after_fall(double r, double density, double height_m) {
-  const double rho_air = 1.351, mu_air = 16.55e-6, g = 9.81;
+  const double g = 9.81;
   const double mass = density * 4.0 / 3.0 * kPi * r * r * r;
-  auto accel = [&](double v) {
-    const double re = rho_air * v * 2.0 * r / mu_air;
-    const double cd = re <= 0.5 ? 24.0 / re : re < 1000.0 ? 24.0 / re * (1.0 + 0.15 * std::pow(re, 0.687)) : 0.44;
-    return v <= 0.0 ? g : g - 0.5 * rho_air * cd * kPi * r * r * v * v / mass;
-  };
+  auto accel = [&](double v) { return v <= 0.0 ? g : g - drag_force_n(r, v) / mass; };
   const double h = 2.4e-7;
   double z = 0.0, v = 0.0;
   while (true) {
@@ -101,12 +99,14 @@ double simulated_speed_after_fall(double r, double height_m, uint32_t refresh_st
 }  // namespace
 
 // The drag's factor held for 16 steps (the specs' default drag_refresh_steps)
-// against the closed-form fall through quick's 20 mm: a falling grain's Re moves
-// by 4 10^-5 of itself a step here (g dt / v at 0.6 m/s), so a factor 16 steps
-// old moves the speed at the platform by about 10^-5 of itself (4-8 10^-6 here),
-// on quick's step, 32 times full stiffness's. The drag takes 2.6-6.8% off
-// the free-fall speed, so the bound on the holding, 5 10^-5, is a five-hundredth
-// of the drag's effect; a factor held 1,000 steps would break it.
+// against the closed-form fall through quick's 20 mm, on quick's step (32 times
+// full stiffness's). A factor held K steps lags the speed by g K dt / 2 on
+// average; the drag D ~ m g (v/v_t)^2 changes by d ln D / d ln v ~ 0.4 of that
+// at Re ~ 20, so the speed at the platform gains about 0.4 g^2 (K dt / 2) h / v_t^2:
+// 8 10^-6 of itself for R = 225 um, 2.5 10^-6 for 415 um. The bound on the
+// holding, 2 10^-5, is two and a half times that and a thousandth of the drag's
+// own 2.6-6.8%; a factor held 1,000 steps breaks it. Computed every step, the
+// fall is the closed form's to 10^-7.
 TEST(Drag, AFactorHeldSixteenStepsFallsAsTheClosedFormDoes) {
   for (double r : {225e-6, 300e-6, 415e-6}) {  // table 3.1's smallest, middle, largest
     const double reference = speed_after_fall(r, 920.0, 0.02);
@@ -114,9 +114,9 @@ TEST(Drag, AFactorHeldSixteenStepsFallsAsTheClosedFormDoes) {
     ASSERT_LT(reference, 0.975 * free_fall) << "R = " << r;  // the drag matters here
     const double every_step = simulated_speed_after_fall(r, 0.02, 1);
     const double held = simulated_speed_after_fall(r, 0.02, 16);
-    EXPECT_NEAR(every_step, reference, 1e-5 * reference) << "R = " << r;
-    EXPECT_NEAR(held, reference, 5e-5 * reference) << "R = " << r;
-    EXPECT_NEAR(held, every_step, 5e-5 * reference) << "R = " << r;
+    EXPECT_NEAR(every_step, reference, 1e-6 * reference) << "R = " << r;
+    EXPECT_NEAR(held, reference, 2e-5 * reference) << "R = " << r;
+    EXPECT_NEAR(held, every_step, 2e-5 * reference) << "R = " << r;
     std::printf("R = %g m: closed form %.7f, every step %.7f, held 16 %.7f m/s\n", r, reference, every_step, held);
   }
 }

@@ -16,7 +16,7 @@ namespace {
 // history, 3 the neighbor list's fixed spheres, 4 each sphere's reach in their
 // place, 5 the contact-steps in the run's statistics, 6 the JKR root's inverse
 // slope in the contact history, 7 that slope gone again (derived from the root
-// each step), 8 each body's held drag power (SimulationConfig::drag_refresh_steps).
+// each step), 8 each body's held drag factor (SimulationConfig::drag_refresh_steps).
 // A file of another version is not an error: the run starts over.
 constexpr char kMagic[8] = {'S', 'N', 'O', 'W', 'C', 'K', 'P', '8'};
 
