@@ -71,6 +71,48 @@ class SpeedVsError(unittest.TestCase):
         self.assertIn("| +54.0 ± 4.0 |", lines[3])
         self.assertIn("| — | — | — | — |", lines[2])
 
+    def test_the_grain_budget_pairs_with_another_configuration_when_told(self):
+        run = lambda seed, deleted: {"seed": seed, "created": 1500, "deleted": deleted, "grains": 1000}
+        rows = [("reference", [run(1, 10), run(2, 20)], ""), ("base", [run(1, 40), run(2, 60)], ""),
+                ("other", [run(1, 50), run(2, 80)], "")]
+        ref, base, other = sve.grain_budget(rows, base_index=1)
+        self.assertAlmostEqual(ref["d_deleted"], -35.0, places=12)  # -30 and -40
+        self.assertAlmostEqual(other["d_deleted"], 15.0, places=12)  # +10 and +20
+        self.assertAlmostEqual(base["d_deleted"], 0.0, places=12)
+        lines = sve.budget_markdown([ref, base, other], base_index=1, missing_share=0.25).splitlines()
+        self.assertIn("| — | — | — | — |", lines[3])
+        self.assertIn("| -35.0 ± 5.0 |", lines[2])
+        self.assertIn("Δ: against base seed by seed", "\n".join(lines))
+        self.assertIn("25.0% (375 of 1500)", "\n".join(lines))
+
+    def test_the_share_of_a_square_outside_a_circle_matches_its_limits_and_a_grid_count(self):
+        radius = 5e-3
+        # A square inside the circle, and one whose corners just touch it.
+        self.assertEqual(sve.share_outside_circle(0.5 * radius, radius), 0.0)
+        self.assertEqual(sve.share_outside_circle(radius / math.sqrt(2), radius), 0.0)
+        # The circle inscribed in the square: 1 - pi/4.
+        self.assertAlmostEqual(sve.share_outside_circle(radius, radius), 1 - math.pi / 4, places=12)
+        # A square far wider than the circle: all but the circle's area.
+        self.assertAlmostEqual(sve.share_outside_circle(10 * radius, radius), 1 - math.pi / 400, places=12)
+        # Quick's largest grain (centres 4.585 mm from the middle at most), counted on
+        # a grid of 1,000 x 1,000 cell centres: the count's error is about the cells
+        # the circle's rim crosses, 4 x 1,000 / 1,000,000.
+        half_width, cells = 5e-3 - 0.415e-3, 1000
+        h = 2 * half_width / cells
+        outside = sum(1 for i in range(cells) for j in range(cells)
+                      if (-half_width + (i + 0.5) * h) ** 2 + (-half_width + (j + 0.5) * h) ** 2 > radius ** 2)
+        self.assertAlmostEqual(sve.share_outside_circle(half_width, radius), outside / cells ** 2, delta=4e-3)
+        self.assertGreater(outside, 0)
+
+    def test_the_platform_misses_weigh_each_type_by_its_creation_rate(self):
+        repose = {"hopper_side_m": 0.01, "platform_diameter_m": 0.01, "particle_types": [
+            {"radius_m": 0.0, "creation_rate_per_s": 3000, "shape": "SHAPE_SPHERE"},
+            {"radius_m": 0.005, "creation_rate_per_s": 1000}]}
+        # The point grains see the inscribed circle; the large ones start at the middle.
+        self.assertAlmostEqual(sve.grains_missing_the_platform(repose), 0.75 * (1 - math.pi / 4), places=12)
+        repose["particle_types"][1]["shape"] = "SHAPE_CLUMP3"
+        self.assertIsNone(sve.grains_missing_the_platform(repose))
+
     def test_the_plot_draws_each_configuration_of_the_reference_scene_inside_or_outside_the_band(self):
         for study in sve.STUDIES:
             table = sve.read_markdown(committed(study))
