@@ -151,10 +151,11 @@ STUDIES = {
         (*STEP_0_4_DRAG_OFF_FULL_E, FIVE_SEEDS),
     ]),
     # The drag's factor held 16 steps against computed every step, at full stiffness
-    # on quick's scene (a falling grain's Re moves by 10^-6 of itself a step there).
-    "drag-refresh": (QUICK, ("quick scene, full E, drag every step", [FULL_E, DRAG_EVERY_STEP]), FIVE_SEEDS, [
-        ("quick scene, full E, drag held 16 steps", [FULL_E, DRAG_HELD_16], FIVE_SEEDS),
-        ("quick scene, full E, step 0.4 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_4, DRAG_HELD_16], FIVE_SEEDS),
+    # on quick's scene (a falling grain's Re moves by 10^-6 of itself a step there);
+    # ten seeds a row, since the 0.4 step's row is placed against the spread.
+    "drag-refresh": (QUICK, ("quick scene, full E, drag every step", [FULL_E, DRAG_EVERY_STEP]), TEN_SEEDS, [
+        ("quick scene, full E, drag held 16 steps", [FULL_E, DRAG_HELD_16], TEN_SEEDS),
+        ("quick scene, full E, step 0.4 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_4, DRAG_HELD_16], TEN_SEEDS),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and
