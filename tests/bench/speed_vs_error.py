@@ -356,7 +356,7 @@ def budget_markdown(table, base_index=0, missing_share=None):
         else:
             changes = " | ".join(f"{row['d_' + key]:+.1f} ± {row['se_' + key]:.1f}" for key, _ in BUDGET_PARTS)
         lines.append(f"| {row['label']} | {row['seeds']} | {means} | {changes} |")
-    base = "the reference (the first row)" if base_index == 0 else f"{table[base_index]['label']}"
+    base = "the reference (the first row)" if base_index == 0 else table[base_index]["label"]
     note = f"\n\nΔ: against {base} seed by seed, ± the standard error of the paired differences.\n"
     if missing_share is not None and table[base_index]["seeds"]:
         note += (f"\nOf the grains created, {100 * missing_share:.1f}% ({missing_share * table[base_index]['created']:.0f} "
