@@ -16,7 +16,8 @@ synchronized default at full stiffness on quick's scene), `timestep` (a fixed 0.
 Rayleigh with the drag off at full stiffness, and each alone), `drag` (the same rows,
 five seeds each, for --budget: where each grain ended), `drag-refresh` (the drag's factor
 held 16 steps against computed every step, at full stiffness, alone and with the 0.4
-step), `domain` (freezing for good:
+step), `large-step` (0.4, 0.5, 0.6, 0.8 and 1 of Rayleigh with the held drag against
+that reference), `domain` (freezing for good:
 anywhere, or outside EDEM's dynamic domain box, at full stiffness on quick's scene), `fidelity` (what
 `quick` costs in angle against full stiffness on its own scene, and against the
 thesis scene at its own stiffness), `hopper` (a column's pour ended where it reaches
@@ -55,6 +56,10 @@ FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
 FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
 STEP_0_3 = ["repose.numerics.time_step_fraction=0.3", FIVE_STEPS_PER_CONTACT]
 STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
+STEP_0_5 = ["repose.numerics.time_step_fraction=0.5", FIVE_STEPS_PER_CONTACT]
+STEP_0_6 = ["repose.numerics.time_step_fraction=0.6", FIVE_STEPS_PER_CONTACT]
+STEP_0_8 = ["repose.numerics.time_step_fraction=0.8", FIVE_STEPS_PER_CONTACT]
+STEP_1_0 = ["repose.numerics.time_step_fraction=1", FIVE_STEPS_PER_CONTACT]
 DRAG_OFF = "repose.drag=false"
 # The drag's factor computed every step (as before the forty-seventh round) or held
 # 16 steps (the default since).
@@ -70,6 +75,12 @@ STEP_0_4_FULL_E = ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4]
 DRAG_OFF_FULL_E = ("quick scene, full E, drag off", [FULL_E, DRAG_OFF])
 STEP_0_4_DRAG_OFF_FULL_E = ("quick scene, full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, DRAG_OFF])
 FIVE_SEEDS = TEN_SEEDS[:5]
+# The drag-refresh study's reference (the drag's factor every step, the physics of
+# every build before the forty-seventh round) and its 0.4 step with the held drag,
+# which the large-step study shares.
+DRAG_EVERY_STEP_FULL_E = ("quick scene, full E, drag every step", [FULL_E, DRAG_EVERY_STEP])
+STEP_0_4_DRAG_HELD_FULL_E = ("quick scene, full E, step 0.4 Rayleigh, drag held 16 steps",
+                             [FULL_E, *STEP_0_4, DRAG_HELD_16])
 
 
 def domain_box_above(floor_m):
@@ -153,9 +164,20 @@ STUDIES = {
     # The drag's factor held 16 steps against computed every step, at full stiffness
     # on quick's scene (a falling grain's Re moves by 10^-6 of itself a step there);
     # ten seeds a row, since the 0.4 step's row is placed against the spread.
-    "drag-refresh": (QUICK, ("quick scene, full E, drag every step", [FULL_E, DRAG_EVERY_STEP]), TEN_SEEDS, [
+    "drag-refresh": (QUICK, DRAG_EVERY_STEP_FULL_E, TEN_SEEDS, [
         ("quick scene, full E, drag held 16 steps", [FULL_E, DRAG_HELD_16], TEN_SEEDS),
-        ("quick scene, full E, step 0.4 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_4, DRAG_HELD_16], TEN_SEEDS),
+        (*STEP_0_4_DRAG_HELD_FULL_E, TEN_SEEDS),
+    ]),
+    # Past EDEM's 0.4 of Rayleigh, with the held drag: the fastest step whose angle
+    # stays inside the reference's spread. A Hertz impact at quick's 0.63 m/s spans
+    # 9.4 steps at 0.6 and 5.7 at the whole Rayleigh step (the spec's check), so
+    # the limit may be the pile's, not one contact's.
+    "large-step": (QUICK, DRAG_EVERY_STEP_FULL_E, TEN_SEEDS, [
+        (*STEP_0_4_DRAG_HELD_FULL_E, TEN_SEEDS),
+        ("quick scene, full E, step 0.5 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_5, DRAG_HELD_16], TEN_SEEDS),
+        ("quick scene, full E, step 0.6 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_6, DRAG_HELD_16], TEN_SEEDS),
+        ("quick scene, full E, step 0.8 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_8, DRAG_HELD_16], TEN_SEEDS),
+        ("quick scene, full E, whole Rayleigh step, drag held 16 steps", [FULL_E, *STEP_1_0, DRAG_HELD_16], TEN_SEEDS),
     ]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and
