@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 
 #include "server/dem/contact/effective.h"
 #include "server/dem/contact/hertz_normal.h"
@@ -83,6 +84,28 @@ TEST(HertzImpact, SphereOnSphereRestitution) {
   s.target_radius_m = 225e-6;  // unequal sizes: m* and R* both matter
   const auto o = run_impact(s);
   EXPECT_NEAR(o.normal_restitution, 0.6, 0.006);
+}
+
+// The step's own error on one contact, which a pile's angle cannot see
+// (docs/performance.md, "Past EDEM's 0.4 of Rayleigh"): two 225 um ice grains, one
+// free at rest, at quick's largest speed, each step fraction taken at five nearby
+// values, since where the contact starts within a step (its phase) moves the error.
+// Measured: within 0.9% around the presets' 0.2 and 2.1% around EDEM's 0.4 (both
+// signs); around the whole Rayleigh step 1.5-8% low.
+TEST(HertzImpact, SphereOnSphereRestitutionAtThePresetAndEdemSteps) {
+  const double radius_m = 225e-6;
+  const double rayleigh_s = rayleigh_time_step_s(radius_m, kIce.density_kg_m3, kIce.youngs_modulus_pa, kIce.poisson_ratio);
+  for (const auto& [fraction, tolerance] : {std::pair{0.2, 0.01}, std::pair{0.4, 0.025}}) {
+    for (double nudge : {0.9, 0.95, 1.0, 1.05, 1.1}) {
+      auto s = hertz_scene(0.6, 0.626);
+      s.radius_m = radius_m;
+      s.target_is_sphere = true;
+      s.target_radius_m = radius_m;
+      s.sim.time_step_s = fraction * nudge * rayleigh_s;
+      const auto o = run_impact(s);
+      EXPECT_NEAR(o.normal_restitution, 0.6, tolerance * 0.6) << "step " << fraction * nudge << " of Rayleigh";
+    }
+  }
 }
 
 TEST(ObliqueImpact, SlidingImpulseIsMuTimesNormalImpulse) {
