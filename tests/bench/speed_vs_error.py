@@ -54,12 +54,15 @@ FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
 # EDEM's 0.4 of Rayleigh leaves 7 steps in the fastest Hertz contact: our check
 # asks for 10 unless told otherwise.
 FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
-STEP_0_3 = ["repose.numerics.time_step_fraction=0.3", FIVE_STEPS_PER_CONTACT]
-STEP_0_4 = ["repose.numerics.time_step_fraction=0.4", FIVE_STEPS_PER_CONTACT]
-STEP_0_5 = ["repose.numerics.time_step_fraction=0.5", FIVE_STEPS_PER_CONTACT]
-STEP_0_6 = ["repose.numerics.time_step_fraction=0.6", FIVE_STEPS_PER_CONTACT]
-STEP_0_8 = ["repose.numerics.time_step_fraction=0.8", FIVE_STEPS_PER_CONTACT]
-STEP_1_0 = ["repose.numerics.time_step_fraction=1", FIVE_STEPS_PER_CONTACT]
+
+
+def rayleigh_step(fraction):
+    """Sets for a step of `fraction` of Rayleigh's, past 0.2 (the check's 10 steps a contact lowered to 5)."""
+    return [f"repose.numerics.time_step_fraction={fraction:g}", FIVE_STEPS_PER_CONTACT]
+
+
+STEP_0_3 = rayleigh_step(0.3)
+STEP_0_4 = rayleigh_step(0.4)
 DRAG_OFF = "repose.drag=false"
 # The drag's factor computed every step (as before the forty-seventh round) or held
 # 16 steps (the default since).
@@ -75,12 +78,15 @@ STEP_0_4_FULL_E = ("quick scene, full E, step 0.4 Rayleigh", [FULL_E, *STEP_0_4]
 DRAG_OFF_FULL_E = ("quick scene, full E, drag off", [FULL_E, DRAG_OFF])
 STEP_0_4_DRAG_OFF_FULL_E = ("quick scene, full E, step 0.4 Rayleigh + drag off", [FULL_E, *STEP_0_4, DRAG_OFF])
 FIVE_SEEDS = TEN_SEEDS[:5]
-# The drag-refresh study's reference (the drag's factor every step, the physics of
-# every build before the forty-seventh round) and its 0.4 step with the held drag,
-# which the large-step study shares.
+# The reference of the drag-refresh and large-step studies: the drag's factor every
+# step, the physics of every build before the forty-seventh round.
 DRAG_EVERY_STEP_FULL_E = ("quick scene, full E, drag every step", [FULL_E, DRAG_EVERY_STEP])
-STEP_0_4_DRAG_HELD_FULL_E = ("quick scene, full E, step 0.4 Rayleigh, drag held 16 steps",
-                             [FULL_E, *STEP_0_4, DRAG_HELD_16])
+
+
+def held_drag_at_step(fraction):
+    """The row (label, sets) of full E at `fraction` of the Rayleigh step with the drag held 16 steps."""
+    step = "whole Rayleigh step" if fraction == 1 else f"step {fraction:g} Rayleigh"
+    return (f"quick scene, full E, {step}, drag held 16 steps", [FULL_E, *rayleigh_step(fraction), DRAG_HELD_16])
 
 
 def domain_box_above(floor_m):
@@ -166,19 +172,14 @@ STUDIES = {
     # ten seeds a row, since the 0.4 step's row is placed against the spread.
     "drag-refresh": (QUICK, DRAG_EVERY_STEP_FULL_E, TEN_SEEDS, [
         ("quick scene, full E, drag held 16 steps", [FULL_E, DRAG_HELD_16], TEN_SEEDS),
-        (*STEP_0_4_DRAG_HELD_FULL_E, TEN_SEEDS),
+        (*held_drag_at_step(0.4), TEN_SEEDS),
     ]),
     # Past EDEM's 0.4 of Rayleigh, with the held drag: the fastest step whose angle
     # stays inside the reference's spread. A Hertz impact at quick's 0.63 m/s spans
     # 9.4 steps at 0.6 and 5.7 at the whole Rayleigh step (the spec's check), so
     # the limit may be the pile's, not one contact's.
-    "large-step": (QUICK, DRAG_EVERY_STEP_FULL_E, TEN_SEEDS, [
-        (*STEP_0_4_DRAG_HELD_FULL_E, TEN_SEEDS),
-        ("quick scene, full E, step 0.5 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_5, DRAG_HELD_16], TEN_SEEDS),
-        ("quick scene, full E, step 0.6 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_6, DRAG_HELD_16], TEN_SEEDS),
-        ("quick scene, full E, step 0.8 Rayleigh, drag held 16 steps", [FULL_E, *STEP_0_8, DRAG_HELD_16], TEN_SEEDS),
-        ("quick scene, full E, whole Rayleigh step, drag held 16 steps", [FULL_E, *STEP_1_0, DRAG_HELD_16], TEN_SEEDS),
-    ]),
+    "large-step": (QUICK, DRAG_EVERY_STEP_FULL_E, TEN_SEEDS,
+                   [(*held_drag_at_step(fraction), TEN_SEEDS) for fraction in (0.4, 0.5, 0.6, 0.8, 1)]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:
     # with waking (the preset, the reference), grains frozen anywhere for good, and
     # EDEM's box with the pile's lowest millimetre outside it.

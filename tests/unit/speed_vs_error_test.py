@@ -95,13 +95,15 @@ class SpeedVsError(unittest.TestCase):
         # A square far wider than the circle: all but the circle's area.
         self.assertAlmostEqual(sve.share_outside_circle(10 * radius, radius), 1 - math.pi / 400, places=12)
         # Quick's largest grain (centres 4.585 mm from the middle at most), counted on
-        # a grid of 1,000 x 1,000 cell centres: the count's error is about the cells
-        # the circle's rim crosses, 4 x 1,000 / 1,000,000.
+        # a grid of 1,000 x 1,000 cell centres. The rim crosses about 2 pi R / h = 3,400
+        # cells, each counted in or out whole; their errors cancel as in Gauss's circle
+        # problem, to about that length to the 2/3 power, 230 cells: 2.3e-4 of the grid
+        # (1.9e-5 measured).
         half_width, cells = 5e-3 - 0.415e-3, 1000
         h = 2 * half_width / cells
         outside = sum(1 for i in range(cells) for j in range(cells)
                       if (-half_width + (i + 0.5) * h) ** 2 + (-half_width + (j + 0.5) * h) ** 2 > radius ** 2)
-        self.assertAlmostEqual(sve.share_outside_circle(half_width, radius), outside / cells ** 2, delta=4e-3)
+        self.assertAlmostEqual(sve.share_outside_circle(half_width, radius), outside / cells ** 2, delta=2.3e-4)
         self.assertGreater(outside, 0)
 
     def test_the_platform_misses_weigh_each_type_by_its_creation_rate(self):

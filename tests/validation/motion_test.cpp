@@ -7,6 +7,7 @@
 #include <memory>
 #include <optional>
 #include <random>
+#include <utility>
 
 #include "server/dem/contact/jkr_adhesion.h"
 #include "server/dem/simulation.h"
@@ -56,6 +57,23 @@ TEST(Drag, TerminalSpeedOfEachThesisSize) {
 }
 
 namespace {
+// The speed where a fall from rest first reaches `height_m` below its start, linear
+// between the two steps around it. `advance` takes one step and returns the depth
+// and the speed; a fall that has not got there in ten times free fall's time (a
+// drag pushing up, say) gives NaN, which every comparison fails.
+template <class Advance>
+double speed_at_depth(Advance advance, double height_m, double step_s) {
+  const auto max_steps = static_cast<long>(10.0 * std::sqrt(2.0 * height_m / 9.81) / step_s);
+  double z = 0.0, v = 0.0;
+  for (long step = 0; step < max_steps; ++step) {
+    const auto [z_next, v_next] = advance();
+    if (z_next >= height_m) return v + (v_next - v) * (height_m - z) / (z_next - z);
+    z = z_next;
+    v = v_next;
+  }
+  return std::nan("");
+}
+
 // Speed after falling `height_m` from rest under gravity and drag_force_n,
 // integrated here by classical Runge-Kutta on a step a tenth of the scene's.
 double speed_after_fall(double r, double density, double height_m) {
@@ -64,17 +82,17 @@ double speed_after_fall(double r, double density, double height_m) {
   auto accel = [&](double v) { return v <= 0.0 ? g : g - drag_force_n(r, v) / mass; };
   const double h = 2.4e-7;
   double z = 0.0, v = 0.0;
-  while (true) {
-    const double k1v = accel(v), k1z = v;
-    const double k2v = accel(v + 0.5 * h * k1v), k2z = v + 0.5 * h * k1v;
-    const double k3v = accel(v + 0.5 * h * k2v), k3z = v + 0.5 * h * k2v;
-    const double k4v = accel(v + h * k3v), k4z = v + h * k3v;
-    const double z_next = z + h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z);
-    const double v_next = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-    if (z_next >= height_m) return v + (v_next - v) * (height_m - z) / (z_next - z);
-    z = z_next;
-    v = v_next;
-  }
+  return speed_at_depth(
+      [&] {
+        const double k1v = accel(v), k1z = v;
+        const double k2v = accel(v + 0.5 * h * k1v), k2z = v + 0.5 * h * k1v;
+        const double k3v = accel(v + 0.5 * h * k2v), k3z = v + 0.5 * h * k2v;
+        const double k4v = accel(v + h * k3v), k4z = v + h * k3v;
+        z += h / 6.0 * (k1z + 2.0 * k2z + 2.0 * k3z + k4z);
+        v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        return std::pair{z, v};
+      },
+      height_m, h);
 }
 
 // The same fall in a Simulation with the drag's factor refreshed every
@@ -87,14 +105,12 @@ double simulated_speed_after_fall(double r, double height_m, uint32_t refresh_st
   c.energy_check_interval_steps = 0;
   Simulation sim(c, InteractionTable({kIce}));
   sim.add_sphere(Vec3::Zero(), Vec3::Zero(), r, 0);
-  double z = 0.0, v = 0.0;
-  while (true) {
-    sim.step();
-    const double z_next = -sim.bodies().pos[0].z(), v_next = -sim.bodies().vel[0].z();
-    if (z_next >= height_m) return v + (v_next - v) * (height_m - z) / (z_next - z);
-    z = z_next;
-    v = v_next;
-  }
+  return speed_at_depth(
+      [&] {
+        sim.step();
+        return std::pair{-sim.bodies().pos[0].z(), -sim.bodies().vel[0].z()};
+      },
+      height_m, c.time_step_s);
 }
 }  // namespace
 
