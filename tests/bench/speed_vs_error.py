@@ -51,8 +51,9 @@ FALL_10_MM = "repose.fall_height_m=0.01"
 CLASSIC_VERLET = "repose.contact.integrator=INTEGRATOR_VELOCITY_VERLET"
 # The full-stiffness reference of the `integrator` and `fidelity` studies.
 FULL_E_REFERENCE = ("quick scene, full E", [FULL_E])
-# EDEM's 0.4 of Rayleigh leaves 7 steps in the fastest Hertz contact: our check
-# asks for 10 unless told otherwise.
+# The spec's check asks for 10 steps in the fastest Hertz contact unless told
+# otherwise. On quick's scene EDEM's 0.4 of Rayleigh leaves 7 at E/1000; at full E
+# 0.6 leaves 9.4 and the whole step 5.7 (5.4 under the thesis's 0.77 m/s fall).
 FIVE_STEPS_PER_CONTACT = "repose.numerics.min_steps_per_contact=5"
 
 

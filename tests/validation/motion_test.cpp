@@ -130,10 +130,13 @@ TEST(Drag, AFactorHeldSixteenStepsFallsAsTheClosedFormDoes) {
     ASSERT_LT(reference, 0.975 * free_fall) << "R = " << r;  // the drag matters here
     const double every_step = simulated_speed_after_fall(r, 0.02, 1);
     const double held = simulated_speed_after_fall(r, 0.02, 16);
+    const double held_too_long = simulated_speed_after_fall(r, 0.02, 1000);
     EXPECT_NEAR(every_step, reference, 1e-6 * reference) << "R = " << r;
     EXPECT_NEAR(held, reference, 2e-5 * reference) << "R = " << r;
-    EXPECT_NEAR(held, every_step, 2e-5 * reference) << "R = " << r;
-    std::printf("R = %g m: closed form %.7f, every step %.7f, held 16 %.7f m/s\n", r, reference, every_step, held);
+    // The bound can fail: a factor held 1,000 steps misses it.
+    EXPECT_GT(std::abs(held_too_long - reference), 2e-5 * reference) << "R = " << r;
+    std::printf("R = %g m: closed form %.7f, every step %.7f, held 16 %.7f, held 1000 %.7f m/s\n", r, reference,
+                every_step, held, held_too_long);
   }
 }
 
