@@ -17,6 +17,7 @@ latest three quiet spans, and a straight line fitted to those spans and carried 
 to the end. Neighbouring quiet spans of about the same state read up to ±20% apart
 (the machine's spells), so the two figures span a likely range, not bounds."""
 import argparse
+import html
 import os
 import statistics
 import sys
@@ -149,7 +150,7 @@ def summary_lines(rows, end_s, fit_span_s):
     return out
 
 
-def write_plot(rows, end_s, fit_span_s, path):
+def write_plot(rows, end_s, fit_span_s, path, title="The whole thesis preset"):
     """An SVG of the cost a simulated ms against simulated time: quiet spans as blue
     points, busy ones grey, the line fitted to the latest quiet spans dashed to end_s,
     the particles present on a second axis. A finished run (its last line at end_s)
@@ -169,7 +170,7 @@ def write_plot(rows, end_s, fit_span_s, path):
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
            f'viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="12">',
            f'<rect width="{width}" height="{height}" fill="white"/>',
-           f'<text x="{left}" y="22" font-size="14">The whole thesis preset (two threads): CPU seconds a '
+           f'<text x="{left}" y="22" font-size="14">{html.escape(title)} (two threads): CPU seconds a '
            f'simulated millisecond as the pile grows</text>']
     for t in round_ticks(0.0, y1):
         out.append(f'<line x1="{left}" x2="{left + pw}" y1="{sy(t):.1f}" y2="{sy(t):.1f}" stroke="#e1e4e8"/>')
@@ -214,6 +215,8 @@ def main():
     ap.add_argument("--fit-span-s", type=float, default=0.3, help="simulated time of the latest quiet spans "
                     "the projection fits (default 0.3)")
     ap.add_argument("--plot", metavar="FILE.svg", help="also draw the cost against simulated time")
+    ap.add_argument("--title", default="The whole thesis preset", help="what the plot's title calls the run "
+                    "(a run with --set, e.g. 'The thesis scene at the whole Rayleigh step')")
     args = ap.parse_args()
     if not args.end_s > 0 or not args.fit_span_s > 0:
         ap.error("--end-s and --fit-span-s must be > 0 seconds")
@@ -228,7 +231,7 @@ def main():
         return 2
     print("\n".join(summary_lines(rows, args.end_s, args.fit_span_s)))
     if args.plot:
-        write_plot(rows, args.end_s, args.fit_span_s, args.plot)
+        write_plot(rows, args.end_s, args.fit_span_s, args.plot, args.title)
     return 0
 
 

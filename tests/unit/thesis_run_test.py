@@ -133,6 +133,14 @@ class ThesisRun(unittest.TestCase):
         ys = [float(c.get("cy")) for c in blue]
         self.assertEqual(ys, sorted(ys, reverse=True))
 
+    def test_the_plot_is_titled_as_asked_and_the_title_escaped(self):
+        path = os.path.join(self.dir.name, "cost.svg")
+        tr.write_plot(self.rows, 1.5, 0.3, path)
+        title = lambda: ET.parse(path).getroot().find(f"{SVG}text").text
+        self.assertTrue(title().startswith("The whole thesis preset (two threads)"))
+        tr.write_plot(self.rows, 1.5, 0.3, path, "Step 1 & held drag <E>")
+        self.assertTrue(title().startswith("Step 1 & held drag <E> (two threads)"))
+
     def test_a_finished_run_is_plotted_without_a_projection(self):
         path = os.path.join(self.dir.name, "cost.svg")
         dashed = lambda: [l for l in ET.parse(path).getroot().findall(f"{SVG}line") if l.get("stroke-dasharray")]
