@@ -382,16 +382,21 @@ BENCHMARK(BM_PouringPile)
     ->Unit(benchmark::kSecond);
 
 // The thesis run's last pile (tests/bench/thesis_full.sh's final.vtp, or the file
-// SNOWPILE_THESIS_PILE names), its grains over the platform placed at rest and
-// stepped by the thesis preset for 0.5 ms: a contact-step of the scene the preset
-// spends its hours in. The whole run's average rate is the measure to compare:
-// 46.4 ns of two threads' wall time (docs/performance.md, fortieth round).
+// SNOWPILE_THESIS_PILE names: a run at the whole Rayleigh step leaves the same
+// column, a contact-step as dear, in a fifth of the time), its grains over the
+// platform placed at rest and stepped by the thesis preset for 0.5 ms: a
+// contact-step of the scene the preset spends its hours in. The whole run's average
+// rate is the measure to compare: 46.4 ns of two threads' wall time
+// (docs/performance.md, fortieth round).
 void BM_ThesisLastPile(benchmark::State& state) {
   const char* named = std::getenv("SNOWPILE_THESIS_PILE");
   const char* home = std::getenv("HOME");
   const std::string path = named ? named : std::string(home ? home : ".") + "/thesis-run/output/1/final.vtp";
   if (!std::filesystem::exists(path)) {
-    state.SkipWithError(("no thesis pile at " + path + ": run tests/bench/thesis_full.sh, or set SNOWPILE_THESIS_PILE")
+    state.SkipWithError(("no thesis pile at " + path +
+                         ": run tests/bench/thesis_full.sh (7 h of two threads; 1.4 h in a DIR of its own with --set "
+                         "repose.numerics.time_step_fraction=1 --set repose.numerics.min_steps_per_contact=5), or set "
+                         "SNOWPILE_THESIS_PILE")
                             .c_str());
     return;
   }
