@@ -176,9 +176,9 @@ STUDIES = {
         (*held_drag_at_step(0.4), TEN_SEEDS),
     ]),
     # Past EDEM's 0.4 of Rayleigh, with the held drag: the fastest step whose angle
-    # stays inside the reference's spread. A Hertz impact at quick's 0.63 m/s spans
-    # 9.4 steps at 0.6 and 5.7 at the whole Rayleigh step (the spec's check), so
-    # the limit may be the pile's, not one contact's.
+    # stays inside the reference's spread. Every row passes the spec's per-contact
+    # check at five steps (FIVE_STEPS_PER_CONTACT), so the limit may be the pile's,
+    # not one contact's.
     "large-step": (QUICK, DRAG_EVERY_STEP_FULL_E, TEN_SEEDS,
                    [(*held_drag_at_step(fraction), TEN_SEEDS) for fraction in (0.4, 0.5, 0.6, 0.8, 1)]),
     # Freezing that lets go of nothing, at full stiffness, where the pile creeps least:

@@ -150,7 +150,11 @@ def summary_lines(rows, end_s, fit_span_s):
     return out
 
 
-def write_plot(rows, end_s, fit_span_s, path, title="The whole thesis preset"):
+# What the plot calls a run unless --title says otherwise (a run with --set).
+DEFAULT_PLOT_TITLE = "The whole thesis preset"
+
+
+def write_plot(rows, end_s, fit_span_s, path, title=DEFAULT_PLOT_TITLE):
     """An SVG of the cost a simulated ms against simulated time: quiet spans as blue
     points, busy ones grey, the line fitted to the latest quiet spans dashed to end_s,
     the particles present on a second axis. A finished run (its last line at end_s)
@@ -215,7 +219,7 @@ def main():
     ap.add_argument("--fit-span-s", type=float, default=0.3, help="simulated time of the latest quiet spans "
                     "the projection fits (default 0.3)")
     ap.add_argument("--plot", metavar="FILE.svg", help="also draw the cost against simulated time")
-    ap.add_argument("--title", default="The whole thesis preset", help="what the plot's title calls the run "
+    ap.add_argument("--title", default=DEFAULT_PLOT_TITLE, help="what the plot's title calls the run "
                     "(a run with --set, e.g. 'The thesis scene at the whole Rayleigh step')")
     args = ap.parse_args()
     if not args.end_s > 0 or not args.fit_span_s > 0:
